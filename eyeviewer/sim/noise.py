@@ -1,0 +1,166 @@
+"""The 1/f^alpha ("pink") noise filter P(alpha, f0) and a streaming noise process.
+
+Filter design (MODEL.md section 3; Smith & Smith, "Spectral tilt filters"): four
+analog real pole/zero pairs, poles ``wp_k = 2 pi f_lo r^k``, zeros
+``wz_k = wp_k r^(alpha/2)``, ``k = 0..3``, ``r = (f_hi/f_lo)^(1/4)``.  Each pair is a
+shelf that drops the power by ``r^alpha``, so the cascade approximates
+``|H(f)|^2 ~ f^-alpha`` between ``f_lo`` and ``f_hi`` and is flat outside.  The pole
+and zero frequencies are pre-warped, mapped with ``bilinear_zpk`` to the noise
+rate, and the gain is normalised so that ``|H(e^{j 2 pi f0 / fs})| = 1`` exactly
+(unity gain at f0 in the digital domain).  ``alpha = 0`` gives ``H = 1`` (white).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.signal as ss
+from numpy.typing import NDArray
+
+ORDER = 4
+
+
+def tilt_filter_sos(alpha: float, f0_hz: float, fs_hz: float, f_lo_hz: float,
+                    f_hi_hz: float) -> NDArray[np.float64]:
+    """Second-order sections of the 4th-order 1/f^alpha filter at rate ``fs_hz``.
+
+    Returns an array ``(2, 6)`` for :func:`scipy.signal.sosfilt`.
+    """
+    if not 0 < f_lo_hz < f_hi_hz < fs_hz / 2:
+        raise ValueError(f"need 0 < f_lo ({f_lo_hz:g}) < f_hi ({f_hi_hz:g}) < fs/2 ({fs_hz / 2:g})")
+    r = (f_hi_hz / f_lo_hz) ** (1.0 / ORDER)
+    fp = f_lo_hz * r ** np.arange(ORDER)
+    fz = fp * r ** (alpha / 2.0)
+    # Zeros above fs/2 (possible only for alpha near 2 with f_hi near 0.45 fs) are
+    # clamped just below Nyquist; their effect there is negligible.
+    fz = np.minimum(fz, 0.499 * fs_hz)
+
+    def warp(f: NDArray[np.float64]) -> NDArray[np.float64]:
+        return 2.0 * fs_hz * np.tan(np.pi * f / fs_hz)
+
+    z, p, k = ss.bilinear_zpk(-warp(fz), -warp(fp), 1.0, fs_hz)
+    sos = ss.zpk2sos(z, p, k)
+    _, h = ss.sosfreqz(sos, worN=[f0_hz], fs=fs_hz)
+    sos[0, :3] /= abs(h[0])
+    return sos
+
+
+def steady_state_zi(sos: NDArray[np.float64], white: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Filter state after running ``sos`` over ``white`` from rest."""
+    zi = np.zeros((sos.shape[0], 2))
+    if white.size:
+        _, zi = ss.sosfilt(sos, white, zi=zi)
+    return zi
+
+
+class NoiseProcess:
+    """Filtered Gaussian noise on a fixed grid ``t_n = n / fs``, generated on demand.
+
+    The white input is unit-variance (callers scale by sigma), drawn from its own
+    ``numpy.random.Generator`` in grid order, so the values at each grid index are
+    the same however the grid is extended (one call or many).  Values between grid
+    points are linearly interpolated.  The filter may be replaced while running
+    (:meth:`set_filter`): the new filter's state is warmed up on the stored white
+    history, so the process continues without the start-up transient of a filter
+    begun at rest.
+
+    Parameters
+    ----------
+    sos : (n_sections, 6) float64 array, or None for white noise.
+    fs_hz : grid rate in Hz (integer-valued rates keep grid times exact in ns).
+    rng : the stream's own generator.
+    history : number of white samples kept for warming up a replaced filter.
+    """
+
+    _TRIM_AT = 1 << 21
+
+    def __init__(self, sos: NDArray[np.float64] | None, fs_hz: float,
+                 rng: np.random.Generator, history: int = 100_000) -> None:
+        self.fs_hz = float(fs_hz)
+        self._rng = rng
+        self._sos = sos
+        self._zi = None if sos is None else np.zeros((sos.shape[0], 2))
+        self._history = int(history)
+        self._base = 0                      # grid index of buffer element 0
+        self._len = 0                       # valid elements in the buffers
+        self._y = np.zeros(4096)            # filtered values (capacity-doubling buffer)
+        self._w = np.zeros(4096)            # white input values
+
+    @property
+    def n(self) -> int:
+        """Number of grid values generated so far."""
+        return self._base + self._len
+
+    def set_filter(self, sos: NDArray[np.float64] | None) -> None:
+        """Use ``sos`` for all grid values not generated yet."""
+        self._sos = sos
+        if sos is None:
+            self._zi = None
+            return
+        lo = max(0, self._len - self._history)
+        self._zi = steady_state_zi(sos, self._w[lo:self._len])
+
+    def _ensure(self, n: int) -> None:
+        """Generate grid values up to index ``n`` (exclusive)."""
+        k = n - self.n
+        if k <= 0:
+            return
+        need = self._len + k
+        if need > self._y.size:
+            cap = max(need, 2 * self._y.size)
+            self._y = np.concatenate([self._y[:self._len], np.zeros(cap - self._len)])
+            self._w = np.concatenate([self._w[:self._len], np.zeros(cap - self._len)])
+        w = self._rng.standard_normal(k)
+        if self._sos is None:
+            y = w
+        else:
+            y, self._zi = ss.sosfilt(self._sos, w, zi=self._zi)
+        self._y[self._len:need] = y
+        self._w[self._len:need] = w
+        self._len = need
+
+    def trim(self, keep_from_index: int) -> None:
+        """Forget grid values before ``keep_from_index`` (streaming memory bound)."""
+        if self._len < self._TRIM_AT:
+            return
+        drop = min(keep_from_index - self._base, self._len - self._history)
+        if drop > 0:
+            keep = self._len - drop
+            self._y[:keep] = self._y[drop:self._len]
+            self._w[:keep] = self._w[drop:self._len]
+            self._len = keep
+            self._base += drop
+
+    def grid(self, n: int) -> NDArray[np.float64]:
+        """The first ``n`` grid values (only valid before any trim)."""
+        self._ensure(n)
+        if self._base:
+            raise RuntimeError("grid values were trimmed")
+        return self._y[:n].copy()
+
+    @staticmethod
+    def grid_position(t_ns: NDArray[np.int64], fs_hz: float
+                      ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+        """Grid index and fraction of times ``t_ns`` on a grid of rate ``fs_hz``."""
+        pos = np.asarray(t_ns, dtype=np.int64) * (fs_hz * 1e-9)
+        idx = pos.astype(np.int64)          # times are >= 0: truncation is floor
+        return idx, pos - idx
+
+    def interp(self, idx: NDArray[np.int64], frac: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Values at grid positions ``idx + frac`` (from :meth:`grid_position`)."""
+        if idx.size == 0:
+            return np.zeros(idx.shape)
+        self._ensure(int(idx[-1] if idx.ndim == 1 else idx.max()) + 2)
+        i = idx - self._base if self._base else idx
+        if i.size and int(i.min()) < 0:
+            raise RuntimeError("noise requested before the retained window")
+        y0 = self._y[i]
+        y1 = self._y[i + 1]
+        y1 -= y0
+        y1 *= frac
+        y1 += y0
+        return y1
+
+    def at_ns(self, t_ns: NDArray[np.int64]) -> NDArray[np.float64]:
+        """Values at times ``t_ns`` (int64 nanoseconds, non-decreasing), linear between grid points."""
+        idx, frac = self.grid_position(t_ns, self.fs_hz)
+        return self.interp(idx, frac)

@@ -1,0 +1,303 @@
+"""Typed, frozen, validated model parameters (MODEL.md), with their defaults.
+
+Every numeric field carries its allowed range and unit in the dataclass field
+metadata; construction validates every field and raises :class:`ParamError`
+with a message naming the field, the value and what is allowed.  The same
+ranges drive the CLI's error messages and the viewer's slider limits.
+
+Parameters round-trip through plain nested dicts (and so TOML):
+``Params.from_dict(p.to_dict()) == p``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Mapping
+
+
+class ParamError(ValueError):
+    """A parameter value is invalid; the message names field, value and range."""
+
+
+def _num(default: float | None, lo: float, hi: float, unit: str, doc: str,
+         optional: bool = False, integer: bool = False) -> Any:
+    return field(default=default, metadata={
+        "range": (lo, hi), "unit": unit, "doc": doc, "optional": optional,
+        "integer": integer})
+
+
+def _flag(default: bool, doc: str) -> Any:
+    return field(default=default, metadata={"doc": doc, "flag": True})
+
+
+def _fmt(v: float) -> str:
+    return f"{v:g}"
+
+
+class _Group:
+    """Mixin: validation of numeric and boolean fields from their metadata."""
+
+    section: ClassVar[str] = ""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            name = f"{self.section}.{f.name}"
+            v = getattr(self, f.name)
+            md = f.metadata
+            if md.get("flag"):
+                if not isinstance(v, bool):
+                    raise ParamError(f"{name} = {v!r} is not allowed; use true or false")
+                continue
+            if v is None and md.get("optional"):
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ParamError(f"{name} = {v!r} is not a number; allowed: "
+                                 f"{_fmt(md['range'][0])} to {_fmt(md['range'][1])} {md['unit']}")
+            lo, hi = md["range"]
+            if not math.isfinite(v) or not (lo <= v <= hi):
+                raise ParamError(f"{name} = {v!r} is out of range; allowed: "
+                                 f"{_fmt(lo)} to {_fmt(hi)} {md['unit']}".rstrip())
+            if md.get("integer") and float(v) != int(v):
+                raise ParamError(f"{name} = {v!r} must be a whole number")
+            object.__setattr__(self, f.name, int(v) if md.get("integer") else float(v))
+        self._check()
+
+    def _check(self) -> None:
+        """Cross-field checks of one group (override)."""
+
+
+@dataclass(frozen=True)
+class SaccadeParams(_Group):
+    """Saccades on the main sequence, ``dt = d * theta + D0`` (eq. 16.1/16.2)."""
+    section: ClassVar[str] = "saccade"
+    d_ms_per_deg: float = _num(2.2, 0.5, 10.0, "ms/deg", "main-sequence slope d")
+    d0_ms: float = _num(21.0, 0.0, 200.0, "ms", "main-sequence intercept D0")
+    targeting_error: float = _num(0.1, 0.0, 1.0, "x amplitude",
+                                  "SD of the landing amplitude as a fraction of the amplitude")
+    duration_noise_ms: float = _num(0.01, 0.0, 10.0, "ms", "SD of the duration noise of eq. 16.2")
+    stochastic: bool = _flag(True, "use eq. 16.2 (targeting error, duration noise); false: eq. 16.1")
+
+
+@dataclass(frozen=True)
+class FixationParams(_Group):
+    """Fixation durations: normal truncated to [min_s, max_s] by rejection."""
+    section: ClassVar[str] = "fixation"
+    mean_s: float = _num(1.081, 0.01, 60.0, "s", "mean of the (untruncated) normal")
+    sd_s: float = _num(2.9016, 0.0, 60.0, "s", "SD of the (untruncated) normal")
+    min_s: float = _num(0.1, 0.001, 60.0, "s", "shortest fixation")
+    max_s: float = _num(10.0, 0.001, 600.0, "s", "longest fixation")
+    latency_s: float = _num(0.2, 0.0, 5.0, "s",
+                            "interactive source: delay from a new target to the saccade")
+
+    def _check(self) -> None:
+        if self.min_s >= self.max_s:
+            raise ParamError(f"fixation.min_s = {self.min_s:g} must be below "
+                             f"fixation.max_s = {self.max_s:g}")
+
+
+@dataclass(frozen=True)
+class JitterParams(_Group):
+    """Fixational (microsaccadic) jitter: white N(0, sigma) shaped by P(alpha, f0)."""
+    section: ClassVar[str] = "jitter"
+    enabled: bool = _flag(True, "add the jitter offset")
+    alpha: float = _num(0.6, 0.0, 2.0, "", "spectral exponent of 1/f^alpha")
+    f0_hz: float = _num(0.85, 0.01, 100.0, "Hz", "unity-gain frequency f0")
+    sigma_deg: float = _num(0.2, 0.0, 5.0, "deg", "SD of the white input noise (12/60 deg)")
+    f_lo_hz: float | None = _num(None, 1e-4, 1000.0, "Hz", "lower band edge (default f0/100)",
+                                 optional=True)
+    f_hi_hz: float | None = _num(None, 1e-3, 10000.0, "Hz",
+                                 "upper band edge (default min(100 f0, 0.45 fs))", optional=True)
+
+
+@dataclass(frozen=True)
+class PupilParams(_Group):
+    """Pupil unrest: ``d(t) = d0 (1 + a P(alpha, f0))`` clipped to [min_mm, max_mm]."""
+    section: ClassVar[str] = "pupil"
+    unrest: bool = _flag(True, "pupil unrest on")
+    d0_mm: float = _num(4.0, 2.0, 8.0, "mm", "mean pupil diameter d0")
+    amplitude: float = _num(0.25, 0.0, 2.0, "", "a: gain of the unit-variance-input pink noise")
+    alpha: float = _num(1.6, 0.0, 2.0, "", "spectral exponent of the unrest")
+    f0_hz: float = _num(0.35, 0.01, 100.0, "Hz", "unity-gain frequency of the unrest")
+    min_mm: float = _num(2.0, 0.5, 10.0, "mm", "smallest diameter")
+    max_mm: float = _num(8.0, 0.5, 10.0, "mm", "largest diameter")
+
+    def _check(self) -> None:
+        if self.min_mm >= self.max_mm:
+            raise ParamError(f"pupil.min_mm = {self.min_mm:g} must be below "
+                             f"pupil.max_mm = {self.max_mm:g}")
+
+
+@dataclass(frozen=True)
+class BlinkParams(_Group):
+    """Blinks: truncated-normal durations, exponential intervals, fast closing."""
+    section: ClassVar[str] = "blink"
+    enabled: bool = _flag(True, "blinks on")
+    rate_per_min: float = _num(17.0, 0.0, 120.0, "1/min", "mean blink rate")
+    duration_mean_ms: float = _num(120.0, 10.0, 2000.0, "ms", "mean of the (untruncated) normal")
+    duration_sd_ms: float = _num(70.0, 0.0, 2000.0, "ms", "SD of the (untruncated) normal")
+    duration_min_ms: float = _num(40.0, 1.0, 2000.0, "ms", "shortest blink")
+    duration_max_ms: float = _num(600.0, 1.0, 5000.0, "ms", "longest blink")
+    closing_fraction: float = _num(0.4, 0.05, 0.95, "", "fraction of the blink spent closing")
+
+    def _check(self) -> None:
+        if self.duration_min_ms >= self.duration_max_ms:
+            raise ParamError(f"blink.duration_min_ms = {self.duration_min_ms:g} must be below "
+                             f"blink.duration_max_ms = {self.duration_max_ms:g}")
+
+
+@dataclass(frozen=True)
+class LidParams(_Group):
+    """Eyelid-gaze coupling: the upper lid follows vertical gaze."""
+    section: ClassVar[str] = "lid"
+    gaze_coupling: bool = _flag(True, "upper lid follows vertical gaze")
+    follow_gain: float = _num(0.8, 0.0, 1.5, "deg/deg", "lid rotation per degree of vertical gaze")
+
+
+@dataclass(frozen=True)
+class TrackerParams(_Group):
+    """Synthetic eye-tracker noise and data loss."""
+    section: ClassVar[str] = "tracker"
+    enabled: bool = _flag(True, "add white tracker noise to the reported gaze")
+    sigma_deg: float = _num(0.05, 0.0, 5.0, "deg", "SD of the white tracker noise")
+    loss_in_blinks: bool = _flag(True, "report NaN gaze and pupil while the lids are shut")
+
+
+@dataclass(frozen=True)
+class SamplingParams(_Group):
+    """The tracker's sampling clock: periods N(1000/F, sd) ms."""
+    section: ClassVar[str] = "sampling"
+    rate_hz: float = _num(1000.0, 1.0, 10000.0, "Hz", "nominal sampling rate F")
+    period_sd_ms: float = _num(0.5, 0.0, 100.0, "ms", "SD of the sampling period")
+
+
+@dataclass(frozen=True)
+class ClockParams(_Group):
+    """Simulation clocks: the event step h and the noise-process rate."""
+    section: ClassVar[str] = "clock"
+    h_s: float = _num(1e-4, 1e-6, 1e-2, "s", "simulation step h: event times lie on its grid")
+    noise_rate_hz: float = _num(1000.0, 100.0, 20000.0, "Hz",
+                                "rate of the jitter and pupil noise processes")
+
+
+@dataclass(frozen=True)
+class GeometryParams(_Group):
+    """The look plane in front of the head."""
+    section: ClassVar[str] = "geometry"
+    plane_distance_m: float = _num(0.6, 0.05, 20.0, "m", "distance of the look plane")
+
+
+_GROUPS: dict[str, type] = {
+    "saccade": SaccadeParams, "fixation": FixationParams, "jitter": JitterParams,
+    "pupil": PupilParams, "blink": BlinkParams, "lid": LidParams,
+    "tracker": TrackerParams, "sampling": SamplingParams, "clock": ClockParams,
+    "geometry": GeometryParams,
+}
+
+
+@dataclass(frozen=True)
+class Params:
+    """All model parameters, one frozen group per model component."""
+    saccade: SaccadeParams = field(default_factory=SaccadeParams)
+    fixation: FixationParams = field(default_factory=FixationParams)
+    jitter: JitterParams = field(default_factory=JitterParams)
+    pupil: PupilParams = field(default_factory=PupilParams)
+    blink: BlinkParams = field(default_factory=BlinkParams)
+    lid: LidParams = field(default_factory=LidParams)
+    tracker: TrackerParams = field(default_factory=TrackerParams)
+    sampling: SamplingParams = field(default_factory=SamplingParams)
+    clock: ClockParams = field(default_factory=ClockParams)
+    geometry: GeometryParams = field(default_factory=GeometryParams)
+
+    def __post_init__(self) -> None:
+        for name, cls in _GROUPS.items():
+            if not isinstance(getattr(self, name), cls):
+                raise ParamError(f"{name} must be a {cls.__name__}")
+        fs = self.clock.noise_rate_hz
+        j = self.jitter
+        lo, hi = jitter_band_hz(j.f0_hz, fs, j.f_lo_hz, j.f_hi_hz)
+        if not lo < hi:
+            raise ParamError(f"jitter band f_lo_hz = {lo:g} must be below f_hi_hz = {hi:g}")
+        if hi >= 0.5 * fs:
+            raise ParamError(f"jitter.f_hi_hz = {hi:g} must be below half the noise rate "
+                             f"({0.5 * fs:g} Hz)")
+        plo, phi = jitter_band_hz(self.pupil.f0_hz, fs, None, None)
+        if not plo < phi:
+            raise ParamError(f"pupil.f0_hz = {self.pupil.f0_hz:g} is too high for "
+                             f"clock.noise_rate_hz = {fs:g}")
+
+    # --- updates -----------------------------------------------------------
+    def replace(self, **changes: Any) -> "Params":
+        """Return a copy with dotted-name changes, e.g. ``replace(**{"jitter.alpha": 1.0})``.
+
+        A group name may also be given with a whole group object.
+        """
+        groups: dict[str, Any] = {}
+        for key, value in changes.items():
+            section, _, name = key.partition(".")
+            if section not in _GROUPS:
+                raise ParamError(f"unknown parameter group {section!r}; allowed: "
+                                 + ", ".join(_GROUPS))
+            if not name:
+                groups[section] = value
+                continue
+            names = {f.name for f in dataclasses.fields(_GROUPS[section])}
+            if name not in names:
+                raise ParamError(f"unknown parameter {key!r}; allowed in [{section}]: "
+                                 + ", ".join(sorted(names)))
+            groups.setdefault(section, {})[name] = value
+        out = {}
+        for section, value in groups.items():
+            if isinstance(value, dict):
+                out[section] = dataclasses.replace(getattr(self, section), **value)
+            else:
+                out[section] = value
+        return dataclasses.replace(self, **out)
+
+    # --- (de)serialisation ---------------------------------------------------
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """Nested dict of plain values; ``None`` (derived defaults) is left out."""
+        out: dict[str, dict[str, Any]] = {}
+        for name in _GROUPS:
+            g = getattr(self, name)
+            out[name] = {f.name: getattr(g, f.name) for f in dataclasses.fields(g)
+                         if getattr(g, f.name) is not None}
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], base: "Params | None" = None) -> "Params":
+        """Build from a nested dict; unknown groups or fields are an error."""
+        base = base or cls()
+        changes: dict[str, Any] = {}
+        for section, values in data.items():
+            if section not in _GROUPS:
+                raise ParamError(f"unknown parameter group [{section}]; allowed: "
+                                 + ", ".join(_GROUPS))
+            if not isinstance(values, Mapping):
+                raise ParamError(f"[{section}] must be a table of parameters")
+            for name, value in values.items():
+                changes[f"{section}.{name}"] = value
+        return base.replace(**changes)
+
+    def flat(self) -> dict[str, Any]:
+        """``{"group.field": value}`` for every field (None included)."""
+        return {f"{s}.{f.name}": getattr(getattr(self, s), f.name)
+                for s in _GROUPS for f in dataclasses.fields(_GROUPS[s])}
+
+
+def field_info(dotted: str) -> dict[str, Any]:
+    """Metadata (range, unit, doc) of a field named ``group.field``."""
+    section, _, name = dotted.partition(".")
+    for f in dataclasses.fields(_GROUPS[section]):
+        if f.name == name:
+            return dict(f.metadata)
+    raise KeyError(dotted)
+
+
+def jitter_band_hz(f0_hz: float, fs_hz: float, f_lo_hz: float | None,
+                   f_hi_hz: float | None) -> tuple[float, float]:
+    """Band edges of a 1/f^alpha filter: defaults f0/100 and min(100 f0, 0.45 fs)."""
+    lo = f0_hz / 100.0 if f_lo_hz is None else f_lo_hz
+    hi = min(100.0 * f0_hz, 0.45 * fs_hz) if f_hi_hz is None else f_hi_hz
+    return lo, hi

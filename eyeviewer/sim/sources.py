@@ -1,0 +1,310 @@
+"""Look point sources: where the eyes look next (MODEL.md section 7).
+
+A source yields :class:`LookPoint` s (gaze angles in deg, and optionally a
+fixation duration).  It keeps its own position in its sequence; randomness
+comes from the generator the simulator passes in (the source's own stream), so
+a source never touches global state.  ``next`` returning ``None`` means "no new
+target now": the simulator holds the current fixation until one arrives.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .distributions import truncated_normal
+
+
+class SourceError(ValueError):
+    """A look point source cannot be built from what was given."""
+
+
+@dataclass(frozen=True)
+class LookPoint:
+    """A look point: gaze angles (deg) and an optional fixation duration (s)."""
+    x_deg: float
+    y_deg: float
+    duration_s: float | None = None
+
+
+class LookPointSource:
+    """Base class.  Subclasses implement :meth:`_first` and :meth:`_next`."""
+
+    name: str = "source"
+    interactive: bool = False
+
+    def reset(self) -> None:
+        """Return to the start of the sequence."""
+
+    def first(self, rng: np.random.Generator) -> LookPoint:
+        """The look point the eyes start on (a fixation, no saccade)."""
+        self.reset()
+        return self._first(rng)
+
+    def next(self, rng: np.random.Generator) -> LookPoint | None:
+        """The next look point, or None to hold the current one."""
+        return self._next(rng)
+
+    def _first(self, rng: np.random.Generator) -> LookPoint:
+        lp = self._next(rng)
+        return lp if lp is not None else LookPoint(0.0, 0.0)
+
+    def _next(self, rng: np.random.Generator) -> LookPoint | None:
+        raise NotImplementedError
+
+
+class InteractiveSource(LookPointSource):
+    """A target set at any moment (the viewer's draggable look point)."""
+
+    name = "interactive"
+    interactive = True
+
+    def __init__(self, x_deg: float = 0.0, y_deg: float = 0.0) -> None:
+        self._start = LookPoint(float(x_deg), float(y_deg))
+        self._pending: LookPoint | None = None
+        self.target = self._start
+
+    def reset(self) -> None:
+        self._pending = None
+        self.target = self._start
+
+    def set_target(self, x_deg: float, y_deg: float) -> None:
+        """Make ``(x_deg, y_deg)`` the next look point."""
+        if not (math.isfinite(x_deg) and math.isfinite(y_deg)):
+            raise SourceError(f"target ({x_deg!r}, {y_deg!r}) must be finite degrees")
+        self._pending = LookPoint(float(x_deg), float(y_deg))
+        self.target = self._pending
+
+    @property
+    def pending(self) -> bool:
+        return self._pending is not None
+
+    def _first(self, rng: np.random.Generator) -> LookPoint:
+        return self._start
+
+    def _next(self, rng: np.random.Generator) -> LookPoint | None:
+        lp, self._pending = self._pending, None
+        return lp
+
+
+class SequenceSource(LookPointSource):
+    """A fixed list of look points, in order; holds the last, or loops."""
+
+    name = "sequence"
+
+    def __init__(self, points: Sequence[LookPoint], loop: bool = False) -> None:
+        if not points:
+            raise SourceError("a look point sequence needs at least one point")
+        self.points = list(points)
+        self.loop = loop
+        self._i = 0
+
+    def reset(self) -> None:
+        self._i = 0
+
+    def _next(self, rng: np.random.Generator) -> LookPoint | None:
+        if self._i >= len(self.points):
+            if not self.loop:
+                return None
+            self._i = 0
+        lp = self.points[self._i]
+        self._i += 1
+        return lp
+
+
+class CalibrationSource(SequenceSource):
+    """An n x n calibration grid (default 9 points), centre first, looping.
+
+    Fixation durations come from the fixation model (the points carry none).
+    """
+
+    name = "calibration"
+
+    def __init__(self, n: int = 3, extent_deg: tuple[float, float] = (12.0, 8.0),
+                 loop: bool = True) -> None:
+        if n < 2:
+            raise SourceError(f"calibration grid n = {n} must be at least 2")
+        xs = np.linspace(-extent_deg[0], extent_deg[0], n)
+        ys = np.linspace(extent_deg[1], -extent_deg[1], n)
+        pts = [LookPoint(float(x), float(y)) for y in ys for x in xs]
+        centre = min(pts, key=lambda p: p.x_deg ** 2 + p.y_deg ** 2)
+        if centre.x_deg == 0 and centre.y_deg == 0:
+            pts.remove(centre)
+        super().__init__([LookPoint(0.0, 0.0)] + pts, loop=loop)
+
+
+class RandomSource(LookPointSource):
+    """Uniformly random look points in a rectangle: a plain stochastic scene."""
+
+    name = "random"
+
+    def __init__(self, extent_deg: tuple[float, float] = (15.0, 10.0),
+                 min_amplitude_deg: float = 1.0) -> None:
+        self.extent_deg = (float(extent_deg[0]), float(extent_deg[1]))
+        self.min_amplitude_deg = float(min_amplitude_deg)
+        self._last = (0.0, 0.0)
+
+    def reset(self) -> None:
+        self._last = (0.0, 0.0)
+
+    def _first(self, rng: np.random.Generator) -> LookPoint:
+        return LookPoint(0.0, 0.0)
+
+    def _next(self, rng: np.random.Generator) -> LookPoint:
+        ex, ey = self.extent_deg
+        for _ in range(100):
+            x = float(rng.uniform(-ex, ex))
+            y = float(rng.uniform(-ey, ey))
+            if math.hypot(x - self._last[0], y - self._last[1]) >= self.min_amplitude_deg:
+                break
+        self._last = (x, y)
+        return LookPoint(x, y)
+
+
+class ReadingSource(LookPointSource):
+    """Reading a page of text (after Campbell and Maglio 2001; Rayner 1998).
+
+    Lines of words of random length; fixations land slightly left of a word's
+    centre (the preferred viewing location); forward saccades move to the next
+    word (short words are often skipped, so saccades average about 7-9
+    characters); occasional regressions go back one or two words; at the end of
+    a line a return sweep goes to the first word of the next line, and after the
+    last line the page starts over.  Fixation durations are N(225, 75) ms
+    truncated to [80, 800] ms, typical of reading.
+    """
+
+    name = "reading"
+
+    def __init__(self, chars_per_line: int = 60, lines: int = 10, char_deg: float = 0.3,
+                 line_spacing_deg: float = 1.2, regression_p: float = 0.1,
+                 skip_short_p: float = 0.5, seed_text: int = 7) -> None:
+        self.char_deg = float(char_deg)
+        self.regression_p = float(regression_p)
+        self.skip_short_p = float(skip_short_p)
+        text_rng = np.random.default_rng(seed_text)  # the page itself is fixed
+        self.page: list[list[tuple[float, int]]] = []  # per line: (x of word start, length)
+        width = chars_per_line * char_deg
+        top = (lines - 1) * line_spacing_deg / 2.0
+        self.line_y = [top - i * line_spacing_deg for i in range(lines)]
+        for _ in range(lines):
+            words, col = [], 0
+            while True:
+                n = int(np.clip(text_rng.geometric(0.2), 1, 12))
+                if col + n > chars_per_line:
+                    break
+                words.append((-width / 2.0 + col * char_deg, n))
+                col += n + 1
+            self.page.append(words)
+        self._line = 0
+        self._word = 0
+
+    def reset(self) -> None:
+        self._line = 0
+        self._word = 0
+
+    def _point(self, rng: np.random.Generator) -> LookPoint:
+        x0, n = self.page[self._line][self._word]
+        # preferred viewing location: a little left of the word centre
+        x = x0 + self.char_deg * (0.4 * n + rng.normal(0.0, 0.5))
+        dur = truncated_normal(rng, 0.225, 0.075, 0.08, 0.8)
+        return LookPoint(float(x), float(self.line_y[self._line]), dur)
+
+    def _first(self, rng: np.random.Generator) -> LookPoint:
+        return self._point(rng)
+
+    def _next(self, rng: np.random.Generator) -> LookPoint:
+        words = self.page[self._line]
+        if self._word > 0 and rng.random() < self.regression_p:
+            self._word = max(0, self._word - int(rng.integers(1, 3)))
+        else:
+            step = 1
+            nxt = self._word + 1
+            if nxt < len(words) - 1 and words[nxt][1] <= 3 and rng.random() < self.skip_short_p:
+                step = 2
+            self._word += step
+            if self._word >= len(words):  # return sweep
+                self._word = 0
+                self._line = (self._line + 1) % len(self.page)
+        return self._point(rng)
+
+
+def read_script(path: str | Path) -> list[LookPoint]:
+    """Read a script CSV: ``x_deg,y_deg[,duration_s]``, one target a row.
+
+    A first row that is not numeric is taken as a header.  Blank lines and lines
+    starting with ``#`` are skipped.  Errors name the file, the line and the value.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise SourceError(f"cannot read script file {path}: {e.strerror or e}") from None
+    points: list[LookPoint] = []
+    rows: Iterable[list[str]] = csv.reader(text.splitlines())
+    for lineno, row in enumerate(rows, start=1):
+        cells = [c.strip() for c in row]
+        if not cells or not cells[0] or cells[0].startswith("#"):
+            continue
+        try:
+            vals = [float(c) for c in cells if c != ""]
+        except ValueError:
+            if not points and lineno == 1:
+                continue  # header
+            raise SourceError(f"{path}:{lineno}: {','.join(cells)!r} is not "
+                              f"x_deg,y_deg[,duration_s] numbers") from None
+        if len(vals) not in (2, 3):
+            raise SourceError(f"{path}:{lineno}: expected 2 or 3 values "
+                              f"(x_deg,y_deg[,duration_s]), got {len(vals)}")
+        if not all(math.isfinite(v) for v in vals):
+            raise SourceError(f"{path}:{lineno}: values must be finite, got {cells}")
+        if abs(vals[0]) >= 80 or abs(vals[1]) >= 80:
+            raise SourceError(f"{path}:{lineno}: gaze ({vals[0]:g}, {vals[1]:g}) deg is "
+                              f"outside the allowed -80 to 80 deg")
+        dur = vals[2] if len(vals) == 3 else None
+        if dur is not None and not 0 < dur <= 3600:
+            raise SourceError(f"{path}:{lineno}: duration_s = {dur:g} must be in (0, 3600]")
+        points.append(LookPoint(vals[0], vals[1], dur))
+    if not points:
+        raise SourceError(f"script file {path} holds no targets (x_deg,y_deg[,duration_s])")
+    return points
+
+
+class ScriptSource(SequenceSource):
+    """Targets from a CSV file ``x_deg,y_deg[,duration_s]``, in the order given.
+
+    After the last row the eyes hold the last target.
+    """
+
+    name = "script"
+
+    def __init__(self, path: str | Path, loop: bool = False) -> None:
+        self.path = Path(path)
+        super().__init__(read_script(path), loop=loop)
+
+
+SOURCE_NAMES = ("interactive", "calibration", "reading", "random", "script:FILE",
+                "recorded:FILE")
+
+
+def make_source(spec: str) -> LookPointSource:
+    """Build a source from its CLI spelling (see :data:`SOURCE_NAMES`)."""
+    kind, _, arg = spec.partition(":")
+    if kind == "interactive" and not arg:
+        return InteractiveSource()
+    if kind == "calibration" and not arg:
+        return CalibrationSource()
+    if kind == "random" and not arg:
+        return RandomSource()
+    if kind == "reading" and not arg:
+        return ReadingSource()
+    if kind == "script" and arg:
+        return ScriptSource(arg)
+    if kind == "recorded" and arg:
+        from .recorded import RecordedSource  # noqa: PLC0415  (optional, issue 5)
+        return RecordedSource(arg)
+    raise SourceError(f"--source {spec!r} is not allowed; allowed: " + ", ".join(SOURCE_NAMES))
