@@ -453,6 +453,12 @@ class Simulator:
         blocks, self._pending = self._pending, []
         return SampleBlock.concat(blocks)
 
+    def recording(self, samples: SampleBlock, duration_s: float | None = None) -> Recording:
+        """Wrap samples popped from this simulator (with its events) as a Recording."""
+        dur = self.time_s if duration_s is None else duration_s
+        return Recording(samples=samples, events=self.events(dur), params=self._params,
+                         seed=self.seed, source=self.source.name, duration_s=dur)
+
     def events(self, until_s: float | None = None) -> list[tuple[float, float, str]]:
         """Ground-truth events ``(onset_s, duration_s, trial_type)`` up to ``until_s``."""
         end = self._t_ns if until_s is None else int(round(until_s * NS))
@@ -486,5 +492,4 @@ def simulate(duration_s: float, *, rate_hz: float | None = None, seed: int = 0,
         params = params.replace(**{"sampling.rate_hz": rate_hz})
     sim = Simulator(params, seed=seed, source=source)
     sim.advance_to_ns(int(round(duration_s * NS)))
-    return Recording(samples=sim.pop_samples(), events=sim.events(), params=params, seed=seed,
-                     source=sim.source.name, duration_s=duration_s)
+    return sim.recording(sim.pop_samples(), duration_s)

@@ -1,0 +1,232 @@
+"""The ``eyeviewer`` command: parses, validates, and calls the layers.
+
+Bad input exits with status 2 and one line on stderr naming the option, the
+value and what is allowed (no traceback, no partial output).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Any, Callable, NoReturn, Sequence
+
+from .sim.params import ParamError, Params, field_info
+from .sim.sources import SOURCE_NAMES, LookPointSource, SourceError, make_source
+
+
+class CLIError(Exception):
+    """Bad input: reported as one line, exit status 2."""
+
+    def __init__(self, message: str, prog: str = "eyeviewer") -> None:
+        super().__init__(message)
+        self.prog = prog
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:  # one line, status 2
+        raise CLIError(message, self.prog)
+
+
+#: CLI option -> dotted model parameter.
+OPTION_PARAMS: dict[str, str] = {
+    "alpha": "jitter.alpha",
+    "f0": "jitter.f0_hz",
+    "sigma": "jitter.sigma_deg",
+    "rate": "sampling.rate_hz",
+    "tracker_sigma": "tracker.sigma_deg",
+    "jitter": "jitter.enabled",
+    "tracker_noise": "tracker.enabled",
+    "blinks": "blink.enabled",
+}
+
+
+def _number(option: str) -> Callable[[str], float]:
+    """argparse type: a float (NaN and inf pass through to the range check)."""
+    def parse(text: str) -> float:
+        try:
+            return float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    parse.__name__ = "number"
+    return parse
+
+
+def _allowed(dotted: str) -> str:
+    info = field_info(dotted)
+    lo, hi = info["range"]
+    return f"{lo:g} to {hi:g} {info['unit']}".rstrip()
+
+
+def add_model_options(p: argparse.ArgumentParser) -> None:
+    """The shared model options of every command (ARCHITECTURE.md)."""
+    g = p.add_argument_group("model")
+    g.add_argument("--seed", type=int, default=0, help="seed of every random stream (default 0)")
+    g.add_argument("--preset", metavar="FILE.toml", help="parameters from a preset file")
+    g.add_argument("--source", default=None, metavar="SPEC",
+                   help="look points: " + " | ".join(SOURCE_NAMES))
+    g.add_argument("--alpha", type=_number("--alpha"),
+                   help=f"jitter spectral exponent ({_allowed('jitter.alpha')})")
+    g.add_argument("--f0", type=_number("--f0"),
+                   help=f"jitter unity-gain frequency ({_allowed('jitter.f0_hz')})")
+    g.add_argument("--sigma", type=_number("--sigma"),
+                   help=f"jitter white-noise SD ({_allowed('jitter.sigma_deg')})")
+    g.add_argument("--tracker-sigma", type=_number("--tracker-sigma"),
+                   help=f"tracker noise SD ({_allowed('tracker.sigma_deg')})")
+    g.add_argument("--rate", type=_number("--rate"),
+                   help=f"sampling rate ({_allowed('sampling.rate_hz')})")
+    g.add_argument("--jitter", action=argparse.BooleanOptionalAction, default=None,
+                   help="fixational jitter on/off")
+    g.add_argument("--tracker-noise", action=argparse.BooleanOptionalAction, default=None,
+                   help="eye-tracker noise on/off")
+    g.add_argument("--blinks", action=argparse.BooleanOptionalAction, default=None,
+                   help="blinks on/off")
+
+
+def model_from_args(args: argparse.Namespace, default_source: str = "random"
+                    ) -> tuple[Params, LookPointSource]:
+    """Params and source from the shared options; CLIError on bad input."""
+    params = Params()
+    if args.preset:
+        from .io.presets import PresetError, load_preset
+        try:
+            params = load_preset(args.preset)
+        except PresetError as e:
+            raise CLIError(f"--preset {args.preset}: {e}") from None
+    for opt, dotted in OPTION_PARAMS.items():
+        value = getattr(args, opt, None)
+        if value is None:
+            continue
+        flag = "--" + opt.replace("_", "-")
+        try:
+            params = params.replace(**{dotted: value})
+        except ParamError:
+            raise CLIError(f"{flag} {value:g} is out of range; allowed: {_allowed(dotted)}") from None
+    try:
+        source = make_source(args.source or default_source)
+    except SourceError as e:
+        raise CLIError(str(e)) from None
+    return params, source
+
+
+def _duration(text: str) -> float:
+    v = _number("--duration")(text)
+    if not (math.isfinite(v) and 0 < v <= 7 * 24 * 3600):
+        raise argparse.ArgumentTypeError(
+            f"{text} is out of range; allowed: more than 0 up to 604800 s")
+    return v
+
+
+def _positive_int(option: str, lo: int = 1, hi: int = 10**9) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{v} is out of range; allowed: {lo} to {hi}")
+        return v
+    parse.__name__ = "int"
+    return parse
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not WxH, e.g. 1280x720") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise argparse.ArgumentTypeError(f"{text} is out of range; allowed: 16 to 8192 "
+                                         "pixels each way")
+    return w, h
+
+
+# ---------------------------------------------------------------- commands
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from .io.gaze import GazeWriteError, write_gaze
+    from .sim import simulate
+    params, source = model_from_args(args)
+    if source.interactive:
+        raise CLIError("--source interactive needs the viewer; allowed here: calibration, "
+                       "reading, random, script:FILE, recorded:FILE")
+    rec = simulate(args.duration, seed=args.seed, params=params, source=source)
+    try:
+        paths = write_gaze(rec, Path(args.out), fmt=args.format, subject=args.subject)
+    except GazeWriteError as e:
+        raise CLIError(f"--out {args.out}: {e}") from None
+    for p in paths:
+        print(p)
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from .io.video import run_export
+    params, source = model_from_args(args)
+    if source.interactive:
+        raise CLIError("--source interactive needs the viewer; allowed here: calibration, "
+                       "reading, random, script:FILE, recorded:FILE")
+    return run_export(args, params, source)
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from .app.viewer import run_view
+    params, source = model_from_args(args, default_source="interactive")
+    return run_view(args, params, source)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="eyeviewer", description=__doc__.splitlines()[0] if __doc__ else None)
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+
+    p = sub.add_parser("simulate", help="synthetic gaze data (BIDS physio or CSV), no GL")
+    p.add_argument("--duration", type=_duration, required=True, metavar="S", help="seconds")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--format", choices=("bids", "csv"), default="bids")
+    p.add_argument("--subject", default="01", help="BIDS subject label (default 01)")
+    add_model_options(p)
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("export", help="video (MP4) or PNG frames rendered off-screen")
+    p.add_argument("--duration", type=_duration, required=True, metavar="S", help="seconds")
+    p.add_argument("--out", required=True, metavar="FILE.mp4|DIR/")
+    p.add_argument("--fps", type=_positive_int("--fps", 1, 240), default=30)
+    p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH")
+    p.add_argument("--gaze", action="store_true", help="also write the matching BIDS gaze data")
+    p.add_argument("--single-eye", action="store_true", help="render one eye instead of a pair")
+    add_model_options(p)
+    p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("view", help="the interactive viewer (default command)")
+    p.add_argument("--frames", type=_positive_int("--frames"), default=None, metavar="N",
+                   help="render N frames, then exit")
+    p.add_argument("--screenshot", metavar="PNG", help="save a screenshot of the window at the end")
+    p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH")
+    p.add_argument("--compare", action="store_true", help="start in compare mode")
+    add_model_options(p)
+    p.set_defaults(func=cmd_view)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
+        argv = ["view", *argv]
+    try:
+        args = parser.parse_args(argv)
+        return int(args.func(args))
+    except CLIError as e:
+        print(f"{e.prog}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("eyeviewer: interrupted; no partial output was kept", file=sys.stderr)
+        return 130
+
+
+def run() -> Any:  # pragma: no cover
+    sys.exit(main())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
