@@ -175,6 +175,22 @@ def cmd_view(args: argparse.Namespace) -> int:
     return run_view(args, params, source)
 
 
+def cmd_stimuli(args: argparse.Namespace) -> int:
+    from .io.stimuli import run_stimuli
+    params, source = model_from_args(args)
+    if source.interactive:
+        raise CLIError("--source interactive needs the viewer; allowed here: calibration, "
+                       "reading, random, script:FILE, recorded:FILE")
+    return run_stimuli(args, params, source)
+
+
+def cmd_presets(args: argparse.Namespace) -> int:
+    from .io.presets import bundled, preset_description
+    for name, path in bundled().items():
+        print(f"{name:<16} {preset_description(path)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="eyeviewer", description=__doc__.splitlines()[0] if __doc__ else None)
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
@@ -182,7 +198,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="synthetic gaze data (BIDS physio or CSV), no GL")
     p.add_argument("--duration", type=_duration, required=True, metavar="S", help="seconds")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--format", choices=("bids", "csv"), default="bids")
+    p.add_argument("--format", choices=("bids", "csv", "asc"), default="bids",
+                   help="bids (default), csv, or asc (EyeLink-style ASCII)")
     p.add_argument("--subject", default="01", help="BIDS subject label (default 01)")
     add_model_options(p)
     p.set_defaults(func=cmd_simulate)
@@ -205,6 +222,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--compare", action="store_true", help="start in compare mode")
     add_model_options(p)
     p.set_defaults(func=cmd_view)
+
+    p = sub.add_parser("stimuli", help="a perceptual-study stimulus set (videos + manifest)")
+    p.add_argument("--trials", type=_positive_int("--trials", 1, 100_000), required=True)
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--conditions", default="jitter,nojitter",
+                   help="comma-separated conditions (default jitter,nojitter)")
+    p.add_argument("--duration", type=_duration, default=5.0, metavar="S")
+    p.add_argument("--fps", type=_positive_int("--fps", 1, 240), default=30)
+    p.add_argument("--size", type=_size, default=(640, 360), metavar="WxH")
+    p.add_argument("--side-by-side", action="store_true", help="both conditions in one video")
+    p.add_argument("--workers", type=_positive_int("--workers", 1, 64), default=None)
+    p.add_argument("--overwrite", action="store_true", help="redo trials already complete")
+    add_model_options(p)
+    p.set_defaults(func=cmd_stimuli)
+
+    p = sub.add_parser("presets", help="list the bundled presets")
+    p.set_defaults(func=cmd_presets)
     return parser
 
 
