@@ -1,0 +1,167 @@
+"""Sampling clock, fixation and blink durations, tracker noise, labels and events."""
+
+import math
+
+import numpy as np
+import pytest
+from _util import quiet
+from scipy.stats import norm, truncnorm
+
+from eyeviewer.sim import LookPoint, Params, Simulator, simulate
+from eyeviewer.sim.distributions import truncated_normal
+from eyeviewer.sim.sources import SequenceSource
+
+
+def _still(duration_s, params, seed=0):
+    """A single held fixation at (0, 0) for the whole run."""
+    return simulate(duration_s, params=params, seed=seed,
+                    source=SequenceSource([LookPoint(0.0, 0.0)]))
+
+
+@pytest.mark.parametrize("rate", [60.0, 250.0, 500.0])
+def test_sampling_periods_mean_and_sd(rate):
+    """Periods N(1000/F, 0.5) ms; clipping at h = 0.1 ms is negligible at these rates."""
+    rec = _still(600.0 if rate > 100 else 3000.0, quiet(**{"sampling.rate_hz": rate}))
+    t = rec.samples["t_ns"]
+    assert np.all(np.diff(t) > 0)
+    per_ms = np.diff(t) * 1e-6
+    n = per_ms.size
+    assert abs(per_ms.mean() - 1000.0 / rate) < 5 * 0.5 / math.sqrt(n)
+    assert abs(per_ms.std(ddof=1) - 0.5) < 5 * 0.5 / math.sqrt(2 * (n - 1))
+
+
+def test_sampling_periods_at_1khz_follow_the_clipped_normal():
+    """At 1 kHz, 3.6 % of N(1, 0.5) ms periods fall below h = 0.1 ms and are clipped
+    to h; the moments are those of max(X, h), computed analytically."""
+    rec = _still(600.0, quiet())
+    per = np.diff(rec.samples["t_ns"]) * 1e-6
+    mu, sd, m = 1.0, 0.5, 0.1
+    a = (m - mu) / sd
+    mean = m * norm.cdf(a) + mu * (1 - norm.cdf(a)) + sd * norm.pdf(a)
+    ex2 = (m * m * norm.cdf(a) + (mu * mu + sd * sd) * (1 - norm.cdf(a))
+           + sd * (mu + m) * norm.pdf(a))
+    sd_c = math.sqrt(ex2 - mean ** 2)
+    n = per.size
+    assert per.min() >= m - 1e-9
+    assert abs(per.mean() - mean) < 5 * sd_c / math.sqrt(n)
+    assert abs(per.std() - sd_c) < 5 * sd_c / math.sqrt(2 * n)
+    assert abs(mean - 1.0) > 5 * sd_c / math.sqrt(n)   # the clipping is visible at this n
+
+
+def test_timestamps_are_exact_integers_of_ns_for_a_day():
+    p = quiet(**{"sampling.rate_hz": 1.0})
+    rec = _still(24 * 3600.0, p)
+    t = rec.samples["t_ns"]
+    assert t.dtype == np.int64 and np.all(np.diff(t) > 0)
+    ts = rec.to_columns()["timestamp"]
+    np.testing.assert_array_equal(np.rint(ts * 1e9).astype(np.int64), t)
+
+
+def test_truncated_normal_moments():
+    rng = np.random.default_rng(0)
+    mean, sd, lo, hi = 1.081, 2.9016, 0.1, 10.0
+    x = np.array([truncated_normal(rng, mean, sd, lo, hi) for _ in range(40000)])
+    a, b = (lo - mean) / sd, (hi - mean) / sd
+    m, v, _, kurt = truncnorm.stats(a, b, loc=mean, scale=sd, moments="mvsk")
+    assert x.min() >= lo and x.max() <= hi
+    assert abs(x.mean() - m) < 5 * math.sqrt(v / x.size)
+    # Var(s^2) = (mu4 - sigma^4) / n with mu4 = (excess kurtosis + 3) sigma^4
+    assert abs(x.var() - v) < 5 * math.sqrt((kurt + 2) / x.size) * v
+
+
+def test_fixation_durations_in_a_long_run():
+    p = quiet(**{"sampling.rate_hz": 50.0})
+    rec = simulate(3600.0, params=p, seed=2)
+    fix = np.array([d for _, d, k in rec.events if k == "fixation"][:-1])  # last is cut
+    assert fix.min() >= 0.1 - 1e-12 and fix.max() <= 10.0 + 1e-4
+    m = truncnorm.mean((0.1 - 1.081) / 2.9016, (10 - 1.081) / 2.9016, loc=1.081, scale=2.9016)
+    s = truncnorm.std((0.1 - 1.081) / 2.9016, (10 - 1.081) / 2.9016, loc=1.081, scale=2.9016)
+    # durations are rounded up to the h = 0.1 ms grid: a bias < 0.1 ms
+    assert abs(fix.mean() - m) < 5 * s / math.sqrt(fix.size) + 1e-4
+
+
+def test_blinks_durations_rate_and_lid():
+    p = Params().replace(**{"jitter.enabled": False, "tracker.enabled": False,
+                            "sampling.rate_hz": 200.0})
+    rec = simulate(3600.0, params=p, seed=8)
+    blinks = [(o, d) for o, d, k in rec.events if k == "blink"]
+    dur = np.array([d for _, d in blinks])
+    n = dur.size
+    # rate 17/min over 60 min: inter-onset intervals ~ duration + exponential, so the
+    # count is close to Poisson(1020); 5 SD = 160
+    assert abs(n - 1020) < 5 * math.sqrt(1020)
+    assert dur.min() >= 0.040 - 1e-9 and dur.max() <= 0.600 + 1e-4
+    a, b = (40 - 120) / 70, (600 - 120) / 70
+    m = truncnorm.mean(a, b, loc=120, scale=70) * 1e-3
+    s = truncnorm.std(a, b, loc=120, scale=70) * 1e-3
+    assert abs(dur.mean() - m) < 5 * s / math.sqrt(n) + 1e-4
+    c = rec.to_columns()
+    lid = c["lid_openness"]
+    assert lid.min() >= 0.0 and lid.max() <= 1.0
+    inb = c["label"] == "blink"
+    assert np.all(lid[~inb] == 1.0)
+    assert lid[inb].min() < 0.05          # lids shut in blinks
+    assert np.all(np.isnan(c["x_coordinate"][inb])) and np.all(np.isnan(c["pupil_size"][inb]))
+    assert np.all(np.isfinite(c["x_clean"]))
+    assert np.all(np.isfinite(c["x_coordinate"][~inb]))
+
+
+def test_closing_is_faster_than_opening():
+    p = quiet(**{"blink.enabled": True, "blink.rate_per_min": 30.0,
+                 "sampling.rate_hz": 5000.0, "sampling.period_sd_ms": 0.0})
+    sim = Simulator(p, seed=3, source=SequenceSource([LookPoint(0, 0)]))
+    sim.advance(20.0)
+    b = sim._blk
+    closing = (b["tc"] - b["t0"]) / (b["t1"] - b["t0"])
+    np.testing.assert_allclose(closing, 0.4, atol=0.01)   # h-grid rounding of ~100 ms
+    c = sim.pop_samples().to_columns()
+    t, lid = c["timestamp"], c["lid_openness"]
+    k = (t >= b["t0"][0] / 1e9) & (t < b["t1"][0] / 1e9)
+    tb, lb = t[k], lid[k]
+    kmin = int(np.argmin(lb))
+    assert lb[kmin] < 0.01
+    assert (tb[kmin] - tb[0]) < (tb[-1] - tb[kmin])    # reaches shut in 40 %, opens in 60 %
+
+
+def test_tracker_noise_is_white():
+    """RMS sample-to-sample / STD = sqrt(2) for white noise (MODEL.md section 8).
+
+    Jitter off, one held fixation: the tracked signal is the tracker noise alone.
+    n = 200k; the ratio's relative SE is about 1/sqrt(n) (0.2 %)."""
+    p = quiet(**{"tracker.enabled": True})
+    rec = _still(200.0, p)
+    x = rec.to_columns()["x_coordinate"]
+    r = np.sqrt(np.mean(np.diff(x) ** 2)) / x.std()
+    assert r == pytest.approx(math.sqrt(2), rel=5 / math.sqrt(x.size))
+    assert x.std() == pytest.approx(0.05, rel=5 / math.sqrt(2 * x.size))
+
+
+def test_clean_signal_is_kept_beside_tracked():
+    rec = simulate(20.0, seed=4)
+    c = rec.to_columns()
+    ok = np.isfinite(c["x_coordinate"])
+    d = c["x_coordinate"][ok] - c["x_clean"][ok]
+    assert d.std() == pytest.approx(0.05, rel=0.05)
+
+
+def test_labels_and_events_agree():
+    rec = simulate(120.0, seed=6)
+    c = rec.to_columns()
+    t = c["timestamp"]
+    onsets = np.array([e[0] for e in rec.events])
+    kinds = np.array([e[2] for e in rec.events])
+    k = np.searchsorted(onsets, t + 1e-12, side="right") - 1
+    np.testing.assert_array_equal(kinds[k], c["label"])
+    ends = onsets + np.array([e[1] for e in rec.events])
+    np.testing.assert_allclose(ends[:-1], onsets[1:], atol=1e-9)   # contiguous, no overlap
+    assert set(kinds) == {"fixation", "saccade", "blink"}
+
+
+def test_pupil_unrest_in_physiological_range():
+    p = Params().replace(**{"pupil.amplitude": 2.0})
+    rec = simulate(300.0, params=p, seed=1, rate_hz=100.0)
+    d = rec.samples["pupil_mm"]
+    assert d.min() >= 2.0 and d.max() <= 8.0
+    assert d.std() > 0.1
+    assert np.all(simulate(5.0, params=p.replace(**{"pupil.unrest": False}),
+                           rate_hz=100).samples["pupil_mm"] == 4.0)
