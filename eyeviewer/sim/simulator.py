@@ -320,7 +320,8 @@ class Simulator:
             lo, hi = b.duration_min_ms, b.duration_max_ms
             mean_dur_s = truncated_normal_mean(b.duration_mean_ms, b.duration_sd_ms, lo, hi) * 1e-3
             gap_mean = max(60.0 / b.rate_per_min - mean_dur_s, 0.05)
-            onset = self._blink_cursor_ns + self._grid(rng.exponential(gap_mean), False)
+            # intervals are capped at 1e7 s (116 days) to stay far inside int64 ns
+            onset = self._blink_cursor_ns + self._grid(min(rng.exponential(gap_mean), 1e7), False)
             dur = truncated_normal(rng, b.duration_mean_ms, b.duration_sd_ms, lo, hi) * 1e-3
             total = self._grid(dur)
             close = min(self._grid(b.closing_fraction * dur), total - 1)
