@@ -1,0 +1,173 @@
+"""Meshes (trimesh), in millimetres, in the head frame of :mod:`eyeviewer.render.rig`.
+
+* the eyeball: a sclera sphere with a corneal bulge, revolved about the eye's
+  optical axis (eye-local ``+z``), with a ring exactly at the limbus;
+* the skin: one height field ``z(x, y)`` over the face: a face surface with an
+  orbital socket per eye, smoothly joined (smooth maximum) to a lid shell
+  around each eyeball.  The palpebral fissure (the lid opening) is cut out in
+  the skin shader, so that the lids can close and follow gaze without
+  re-meshing; the shell encloses the cornea in every eye rotation, so a
+  closed lid hides the whole eye.
+
+The GLSL constants in ``shaders/common.glsl`` mirror the ones here.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+from scipy import ndimage
+
+#: eyeball radius (mm)
+R_EYE = 12.0
+#: anterior corneal radius of curvature (mm)
+R_CORNEA = 7.8
+#: limbus (cornea-sclera border) radius (mm)
+R_LIMBUS = 5.8
+#: z of the limbus plane and of the corneal sphere centre (eye-local, mm)
+Z_LIMBUS = math.sqrt(R_EYE ** 2 - R_LIMBUS ** 2)
+Z_CORNEA = Z_LIMBUS - math.sqrt(R_CORNEA ** 2 - R_LIMBUS ** 2)
+#: corneal apex (mm): the farthest point of the eye from its centre
+Z_APEX = Z_CORNEA + R_CORNEA
+#: radius of the lid shell around each eye centre (mm); > Z_APEX
+R_LID = 13.35
+
+
+def eyeball_mesh(sections: int = 48, cornea_rings: int = 8, sclera_rings: int = 16,
+                 back_deg: float = 125.0) -> trimesh.Trimesh:
+    """The front of the eyeball in eye-local mm (``+z`` optical axis): cornea cap +
+    sclera sphere up to ``back_deg`` from the axis (the rest is never seen).
+
+    Coarse on purpose: triangles are what software GL pays for, and the shaders
+    take normals and the limbus from the analytic spheres, not from the facets.
+    """
+    a_l = math.asin(R_LIMBUS / R_CORNEA)
+    b_l = math.asin(R_LIMBUS / R_EYE)
+    a = np.linspace(0.0, a_l, cornea_rings + 1)
+    b = np.linspace(b_l, math.radians(back_deg), sclera_rings + 1)[1:]
+    r = np.concatenate([R_CORNEA * np.sin(a), R_EYE * np.sin(b)])
+    z = np.concatenate([Z_CORNEA + R_CORNEA * np.cos(a), R_EYE * np.cos(b)])
+    r[0] = 0.0
+    profile = np.column_stack([r, z])[::-1]          # from the back rim to the apex
+    mesh = trimesh.creation.revolve(profile, sections=sections)
+    mesh.merge_vertices()
+    return mesh
+
+
+def _smax(a: NDArray[np.float64], b: NDArray[np.float64], k: float) -> NDArray[np.float64]:
+    h = np.clip(0.5 + 0.5 * (a - b) / k, 0.0, 1.0)
+    return b + (a - b) * h + k * h * (1.0 - h)
+
+
+def skin_height(x: NDArray[np.float64], y: NDArray[np.float64],
+                centres_x: tuple[float, ...]) -> NDArray[np.float64]:
+    """Skin height ``z`` (mm, toward the viewer) at head-frame ``(x, y)`` (mm)."""
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    binocular = len(centres_x) == 2
+    # face surface without sockets: head curvature, brow ridge, nose bridge, cheeks
+    face = (15.0 - 0.0036 * x ** 2 - 0.0025 * y ** 2
+            + 2.2 * np.exp(-((y - 17.0) / 6.5) ** 2) * np.exp(-(x / 60.0) ** 2)
+            - 1.2 * np.exp(-((y + 20.0) / 8.0) ** 2))
+    if binocular:
+        bridge = 6.0 * np.exp(-(x / (6.0 + 0.12 * np.clip(-y, 0, None))) ** 2)
+        face = face + bridge * (1.0 / (1.0 + np.exp((y - 18.0) / 4.0)))
+    z = face
+    for cx in centres_x:
+        s = (x - cx) * (1.0 if cx >= 0 else -1.0) if binocular else (x - cx)
+        a = np.where(s > 0, 12.5, 24.0 if binocular else 16.0)
+        z = z - 10.0 * np.exp(-((s / a) ** 2 + ((y + 0.3) / 8.5) ** 2))
+    for cx in centres_x:
+        d2 = (x - cx) ** 2 + y ** 2
+        shell = np.where(d2 < R_LID ** 2, np.sqrt(np.clip(R_LID ** 2 - d2, 0, None)), -60.0)
+        z = _smax(shell, z, 4.0)
+    return z
+
+
+def _axis(segments: list[tuple[float, float, float]]) -> NDArray[np.float64]:
+    """Grid coordinates from ``(start, stop, step)`` pieces (dense near the eyes)."""
+    parts = [np.arange(a, b, st) for a, b, st in segments]
+    parts.append(np.array([segments[-1][1]]))
+    return np.unique(np.round(np.concatenate(parts), 6))
+
+
+#: key and fill light directions (toward the light), head frame
+KEY_DIR = np.array([-0.45, 0.55, 0.70]) / np.linalg.norm([-0.45, 0.55, 0.70])
+FILL_DIR = np.array([0.6, -0.1, 0.8]) / np.linalg.norm([0.6, -0.1, 0.8])
+CAMERA_MM = 600.0
+#: skin is "near" an eye (lid shading needed) within this distance of its centre (mm)
+NEAR_EYE_MM = 16.5
+
+
+def _bake_skin(X: NDArray[np.float64], Y: NDArray[np.float64], Z: NDArray[np.float64],
+               N: NDArray[np.float64], ao: NDArray[np.float64], centres_x: tuple[float, ...],
+               rng: np.random.Generator) -> NDArray[np.float64]:
+    """Lit linear-RGB skin colour per vertex (the skin and its lights never move)."""
+    blot = ndimage.gaussian_filter(rng.standard_normal(X.shape), 3.0, mode="nearest")
+    blot /= blot.std() + 1e-12
+    albedo = np.array([0.74, 0.45, 0.34]) * (1.0 + 0.05 * blot)[..., None]
+    d = np.min([np.hypot(X - cx, Y) for cx in centres_x], axis=0)
+    socket = np.exp(-(d / 17.0) ** 2)
+    albedo = albedo * (1 - 0.4 * socket[..., None]) + 0.4 * socket[..., None] * np.array([0.58, 0.32, 0.27])
+    ndl = N @ KEY_DIR
+    wrap = np.clip((ndl + 0.45) / 1.45, 0, None)
+    sss = np.array([1.0, 0.55, 0.45])
+    t = np.clip(ndl / 0.5, 0, 1)[..., None]
+    diff = wrap[..., None] * (sss * (1 - t) + t) * 0.95
+    diff = diff + 0.35 * np.clip(N @ FILL_DIR, 0, None)[..., None] * np.array([0.85, 0.9, 1.0])
+    V = np.stack([-X, -Y, CAMERA_MM - Z], axis=-1)
+    V /= np.linalg.norm(V, axis=-1, keepdims=True)
+    H = V + KEY_DIR
+    H /= np.linalg.norm(H, axis=-1, keepdims=True)
+    spec = np.clip(np.sum(N * H, axis=-1), 0, None) ** 28 * 0.12
+    return (albedo * (0.22 + diff) + spec[..., None]) * ao[..., None]
+
+
+@functools.lru_cache(maxsize=4)
+def skin_arrays(eyes: int = 2) -> tuple[NDArray[np.float32], NDArray[np.int32], NDArray[np.int32]]:
+    """Skin vertices ``(N, 6)`` float32 (x, y, z mm; lit linear r, g, b) and two
+    triangle lists ``(M, 3)`` int32: far from the eyes, and near them (lids).
+
+    A grid dense around the eyes; normals from the height field's gradient; a
+    cheap ambient-occlusion term from how far each point lies below its
+    blurred surroundings (creases and sockets are darker); lighting baked.
+    """
+    from .rig import eye_centres_m
+    centres_x = tuple(float(c[0]) * 1000.0 for c in eye_centres_m(eyes))
+    # fine (1.5 mm) where the lids are, coarse (5 mm) elsewhere: software GL pays per triangle
+    if eyes == 2:
+        xs = _axis([(-110, -48, 5.0), (-48, -15, 1.5), (-15, 15, 2.5), (15, 48, 1.5),
+                    (48, 110, 5.0)])
+    else:
+        xs = _axis([(-80, -17, 5.0), (-17, 17, 1.5), (17, 80, 5.0)])
+    ys = _axis([(-80, -17, 5.0), (-17, 17, 1.5), (17, 80, 5.0)])
+    X, Y = np.meshgrid(xs, ys)
+    Z = skin_height(X, Y, centres_x)
+    dzdy, dzdx = np.gradient(Z, ys, xs)
+    N = np.stack([-dzdx, -dzdy, np.ones_like(Z)], axis=-1)
+    N /= np.linalg.norm(N, axis=-1, keepdims=True)
+    blur = ndimage.gaussian_filter(Z, 5.0, mode="nearest")
+    ao = np.clip(1.0 - 0.07 * np.clip(blur - Z, 0, None), 0.35, 1.0)
+    col = _bake_skin(X, Y, Z, N, ao, centres_x, np.random.default_rng(7))
+    verts = np.concatenate([X[..., None], Y[..., None], Z[..., None], col],
+                           axis=-1).reshape(-1, 6).astype(np.float32)
+    ny, nx = X.shape
+    i = np.arange(ny - 1)[:, None] * nx + np.arange(nx - 1)[None, :]
+    a, b, c, d = i, i + 1, i + nx, i + nx + 1
+    tris = np.concatenate([np.stack([a, b, d], -1).reshape(-1, 3),
+                           np.stack([a, d, c], -1).reshape(-1, 3)]).astype(np.int32)
+    cen = verts[tris, :2].mean(axis=1)
+    near = np.zeros(len(tris), bool)
+    for cx in centres_x:
+        near |= np.hypot(cen[:, 0] - cx, cen[:, 1]) < NEAR_EYE_MM
+    return verts, tris[~near], tris[near]
+
+
+def skin_mesh(eyes: int = 2) -> trimesh.Trimesh:
+    """The skin height field as a trimesh (for inspection and export)."""
+    v, far, near = skin_arrays(eyes)
+    return trimesh.Trimesh(v[:, :3], np.concatenate([far, near]), process=False)

@@ -1,0 +1,100 @@
+"""Context factory, readback helper and the headless :class:`OffscreenRenderer`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .renderer import EyeRenderer, Viewport
+
+
+def create_context(standalone: bool = True) -> Any:
+    """The one GL context factory.
+
+    ``standalone=True``: a headless moderngl context through EGL (GL 3.3+;
+    Mesa llvmpipe on machines without a GPU).  ``standalone=False``: wrap the
+    GL context current in this thread (the viewer's window).
+    """
+    import moderngl
+    if standalone:
+        return moderngl.create_context(standalone=True, backend="egl", require=330)
+    return moderngl.create_context(require=330)
+
+
+def read_rgb(fbo: Any, viewport: Viewport | None = None) -> NDArray[np.uint8]:
+    """Read colour attachment 0 as ``(H, W, 3) uint8``, top row first (C-contiguous).
+
+    ``viewport`` ``(x, y, w, h)`` in GL pixels selects a region (default the
+    whole framebuffer).  This is the only place where rows are flipped.
+    """
+    if viewport is None:
+        w, h = fbo.size
+        viewport = (0, 0, w, h)
+    x, y, w, h = (int(v) for v in viewport)
+    buf = bytearray(w * h * 3)
+    fbo.read_into(buf, viewport=(x, y, w, h), components=3, alignment=1)
+    return np.frombuffer(buf, np.uint8).reshape(h, w, 3)[::-1].copy()
+
+
+class OffscreenRenderer:
+    """A headless EGL context, a framebuffer and an :class:`EyeRenderer`.
+
+    Parameters
+    ----------
+    size : (width, height) in pixels.
+    eyes : 2 or 1.
+    plane_distance_m : look-plane distance (m), for vergence.
+    samples : MSAA samples (0: none; the shaders anti-alias their own edges).
+    """
+
+    def __init__(self, size: tuple[int, int] = (1280, 720), *, eyes: int = 2,
+                 plane_distance_m: float = 0.6, samples: int = 0) -> None:
+        self.size = (int(size[0]), int(size[1]))
+        self.ctx = create_context()
+        self._objs: list[Any] = []
+        try:
+            ctx = self.ctx
+            w, h = self.size
+            color = ctx.renderbuffer((w, h), 4)
+            depth = ctx.depth_renderbuffer((w, h))
+            self.fbo = ctx.framebuffer([color], depth)
+            self._objs += [self.fbo, color, depth]
+            self._msaa = None
+            if samples:
+                mc = ctx.renderbuffer((w, h), 4, samples=samples)
+                md = ctx.depth_renderbuffer((w, h), samples=samples)
+                self._msaa = ctx.framebuffer([mc], md)
+                self._objs += [self._msaa, mc, md]
+            self.renderer = EyeRenderer(ctx, eyes=eyes, plane_distance_m=plane_distance_m)
+        except BaseException:
+            self.release()
+            raise
+
+    def render(self, state: Any, *, show_look_point: bool = True,
+               ids: bool = False) -> NDArray[np.uint8]:
+        """Render ``state``; return ``(H, W, 3) uint8``, top row first."""
+        target = self._msaa or self.fbo
+        self.renderer.render(state, target, show_look_point=show_look_point, ids=ids)
+        if self._msaa is not None:
+            self.ctx.copy_framebuffer(self.fbo, self._msaa)
+        return read_rgb(self.fbo)
+
+    def release(self) -> None:
+        """Release the renderer, the framebuffers and the context (idempotent)."""
+        r = getattr(self, "renderer", None)
+        if r is not None:
+            r.release()
+            self.renderer = None  # type: ignore[assignment]
+        while self._objs:
+            self._objs.pop().release()
+        if self.ctx is not None:
+            self.ctx.release()
+            self.ctx = None
+
+    def __enter__(self) -> "OffscreenRenderer":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()

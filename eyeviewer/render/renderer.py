@@ -1,0 +1,319 @@
+"""The eye renderer: one :class:`~eyeviewer.sim.EyeState` into one framebuffer.
+
+All GL objects (programs, buffers, vertex arrays, textures) are created once
+in :meth:`EyeRenderer.__init__` and released in :meth:`EyeRenderer.release`;
+per frame only uniforms change.  The scene is in millimetres in the head frame
+of :mod:`eyeviewer.render.rig`; a camera sits at 0.6 m in front of the face on
+the primary axis (the viewer's place) and frames the eye pair.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import meshes, rig, textures
+from .meshes import CAMERA_MM, FILL_DIR, KEY_DIR
+from .resources import PROGRAMS, load_program
+
+#: the look point is drawn on a plane whose viewport half-width spans this gaze angle
+LOOK_HALF_WIDTH_DEG = 20.0
+#: the region that the camera keeps in view (mm, width x height) for 2 eyes / 1 eye
+FRAME_MM = {2: (104.0, 44.0), 1: (44.0, 30.0)}
+CLEAR_RGB = (0.06, 0.045, 0.04)
+
+Viewport = tuple[int, int, int, int]
+
+
+def _unit(v: NDArray[np.float64]) -> tuple[float, float, float]:
+    v = np.asarray(v, float) / np.linalg.norm(v)
+    return float(v[0]), float(v[1]), float(v[2])
+
+
+def perspective(fovy_rad: float, aspect: float, near: float, far: float) -> NDArray[np.float32]:
+    """OpenGL projection matrix (column vectors, row-major numpy array)."""
+    f = 1.0 / math.tan(fovy_rad / 2.0)
+    return np.array([[f / aspect, 0, 0, 0], [0, f, 0, 0],
+                     [0, 0, (far + near) / (near - far), 2 * far * near / (near - far)],
+                     [0, 0, -1, 0]], np.float32)
+
+
+class EyeRenderer:
+    """Draws the eye pair (or a single eye) for one state into a framebuffer.
+
+    Parameters
+    ----------
+    ctx : a ``moderngl.Context`` (see :func:`eyeviewer.render.create_context`).
+    eyes : 2 (pair, default) or 1.
+    plane_distance_m : distance of the look plane (m); the eyes converge on the
+        gaze point at this distance.
+    """
+
+    def __init__(self, ctx: Any, *, eyes: int = 2, plane_distance_m: float = 0.6) -> None:
+        if eyes not in (1, 2):
+            raise ValueError(f"eyes = {eyes!r}; allowed: 1 or 2")
+        if not (math.isfinite(plane_distance_m) and plane_distance_m > 0):
+            raise ValueError(f"plane_distance_m = {plane_distance_m!r} must be > 0 m")
+        self.ctx = ctx
+        self.eyes = eyes
+        self.plane_distance_m = float(plane_distance_m)
+        self._fb_height: int | None = None
+        self._res: list[Any] = []
+        try:
+            self._build()
+        except BaseException:
+            self.release()
+            raise
+
+    # ---------------------------------------------------------------- set-up
+    def _keep(self, obj: Any) -> Any:
+        self._res.append(obj)
+        return obj
+
+    def _texture(self, arr: NDArray[np.uint8], *, mipmaps: bool, repeat_y: bool) -> Any:
+        h, w, c = arr.shape
+        tex = self._keep(self.ctx.texture((w, h), c, np.ascontiguousarray(arr).tobytes()))
+        tex.repeat_x = True
+        tex.repeat_y = repeat_y
+        if mipmaps:
+            tex.build_mipmaps()
+            tex.filter = (self.ctx.LINEAR_MIPMAP_LINEAR, self.ctx.LINEAR)
+        else:
+            tex.filter = (self.ctx.LINEAR, self.ctx.LINEAR)
+        return tex
+
+    def _build(self) -> None:
+        ctx = self.ctx
+        self.programs = {name: self._keep(load_program(ctx, name)) for name in PROGRAMS}
+        eye = meshes.eyeball_mesh()
+        ev = np.asarray(eye.vertices, np.float32)
+        ef = np.asarray(eye.faces, np.int32)
+        self._eye_vbo = self._keep(ctx.buffer(ev.tobytes()))
+        self._eye_ibo = self._keep(ctx.buffer(ef.tobytes()))
+        self._eye_vao = self._keep(ctx.vertex_array(
+            self.programs["eye"], [(self._eye_vbo, "3f", "in_pos")], self._eye_ibo, 4))
+        sv, far, near = meshes.skin_arrays(self.eyes)
+        self._skin_vbo = self._keep(ctx.buffer(sv.tobytes()))
+        self._skin_vaos = []
+        for prog, tris in ((self.programs["skin_far"], far), (self.programs["skin"], near)):
+            ibo = self._keep(ctx.buffer(tris.tobytes()))
+            self._skin_vaos.append(self._keep(ctx.vertex_array(
+                prog, [(self._skin_vbo, "3f 3f", "in_pos", "in_colour")], ibo, 4)))
+        quad = np.array([-1, -1, 1, -1, -1, 1, 1, 1], np.float32)
+        self._dot_vbo = self._keep(ctx.buffer(quad.tobytes()))
+        self._dot_vao = self._keep(ctx.vertex_array(
+            self.programs["dot"], [(self._dot_vbo, "2f", "in_corner")]))
+        self._tex_iris = self._texture(textures.iris_texture(), mipmaps=True, repeat_y=False)
+        self._tex_sclera = self._texture(textures.sclera_texture(), mipmaps=True, repeat_y=False)
+        self._tex_skin = self._texture(textures.skin_texture(), mipmaps=False, repeat_y=True)
+        self._blit_vao = self._keep(ctx.vertex_array(
+            self.programs["blit"], [(self._dot_vbo, "2f", "in_corner")]))
+        self._bg: dict[str, Any] = {}     # cached static background for one viewport size
+        self._centres_mm = rig.eye_centres_m(self.eyes) * 1000.0
+        common = {"u_cam": (0.0, 0.0, CAMERA_MM), "u_key_dir": _unit(KEY_DIR),
+                  "u_fill_dir": _unit(FILL_DIR), "u_ids": 0,
+                  "u_n_eyes": self.eyes,
+                  "u_eye_centre": [tuple(map(float, c)) for c in
+                                   (list(self._centres_mm) * 2)[:2]]}
+        for prog in (self.programs["eye"], self.programs["skin"], self.programs["skin_far"]):
+            self._set(prog, common)
+        self._set(self.programs["eye"], {"u_iris": 0, "u_sclera": 1})
+        self._set(self.programs["skin"], {"u_skin": 2})
+        self._set(self.programs["skin_far"], {"u_skin": 2})
+        self._set(self.programs["blit"], {"u_image": 3})
+
+    @staticmethod
+    def _set(prog: Any, values: dict[str, Any]) -> None:
+        for name, value in values.items():
+            if name not in prog:           # optimised away by the GLSL compiler
+                continue
+            u = prog[name]
+            if isinstance(value, list):
+                u.value = value
+            else:
+                u.value = value
+
+    # ---------------------------------------------------------------- camera
+    def _viewproj(self, w: int, h: int) -> NDArray[np.float32]:
+        fw, fh = FRAME_MM[self.eyes]
+        aspect = w / max(h, 1)
+        half_h = max(fh / 2.0, fw / 2.0 / aspect)
+        dist = CAMERA_MM - 12.0                      # to the front of the face
+        fovy = 2.0 * math.atan(half_h / dist)
+        proj = perspective(fovy, aspect, CAMERA_MM - 200.0, CAMERA_MM + 200.0)
+        view = np.eye(4, dtype=np.float32)
+        view[2, 3] = -CAMERA_MM
+        return proj @ view
+
+    # --------------------------------------------------------------- drawing
+    def _viewport(self, target: Any, viewport: Viewport | None) -> Viewport:
+        if viewport is None:
+            w, h = target.size
+            return (0, 0, int(w), int(h))
+        return tuple(int(v) for v in viewport)  # type: ignore[return-value]
+
+    def render(self, state: Any, target: Any, viewport: Viewport | None = None, *,
+               show_look_point: bool = True, clear: bool = True, ids: bool = False) -> None:
+        """Draw ``state`` into framebuffer ``target``.
+
+        Parameters
+        ----------
+        state : :class:`eyeviewer.sim.EyeState` (gaze and look point in deg,
+            pupil in mm, lid openness 0-1, lid follow in deg).
+        target : ``moderngl.Framebuffer`` (with a depth attachment).
+        viewport : ``(x, y, w, h)`` in GL pixels (origin bottom-left); default
+            the whole framebuffer.
+        show_look_point : draw the look point as a small dot.
+        clear : clear colour and depth inside the viewport first.
+        ids : flat id colours instead of shading (tests): pupil blue, iris red,
+            sclera green, skin black, background as cleared.
+        """
+        ctx = self.ctx
+        vp = self._viewport(target, viewport)
+        self._fb_height = int(target.size[1])
+        target.use()
+        ctx.viewport = vp
+        ctx.scissor = vp
+        if clear:
+            target.clear(*CLEAR_RGB, 1.0, depth=1.0, viewport=vp)
+        vpm = self._viewproj(vp[2], vp[3])
+        mvp = tuple(float(x) for x in vpm.T.ravel())    # column-major for GL
+        ctx.enable(ctx.DEPTH_TEST)
+        ctx.disable(ctx.CULL_FACE)
+        ctx.disable(ctx.BLEND)
+
+        quats = rig.eye_quaternions(state.x_deg, state.y_deg, self.plane_distance_m, self.eyes)
+        openness = float(np.clip(state.lid_openness, 0.0, 1.0))
+        follow = float(state.lid_follow_deg)
+        lids = []
+        for i, c in enumerate(self._centres_mm):
+            side = 1.0 if (self.eyes == 1 or c[0] >= 0) else -1.0
+            lids.append((openness, follow, side, 0.0))
+        lids = (lids * 2)[:2]
+        pupil_r = float(np.clip(state.pupil_mm, 0.5, 9.0)) / 2.0
+
+        self._tex_iris.use(0)
+        self._tex_sclera.use(1)
+        self._tex_skin.use(2)
+        # the skin away from the eyes never changes: drawn once per viewport
+        # size into a cached texture, copied in each frame
+        far_vao, near_vao = self._skin_vaos
+        skin = self.programs["skin"]
+        if ids:
+            self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": 1})
+            far_vao.render()
+        else:
+            bg = self._background(vp[2], vp[3], mvp)
+            target.use()
+            ctx.viewport = vp
+            bg.use(3)
+            ctx.disable(ctx.DEPTH_TEST)
+            self._set(self.programs["blit"], {"u_origin": (vp[0], vp[1])})
+            self._blit_vao.render(ctx.TRIANGLE_STRIP)
+            ctx.enable(ctx.DEPTH_TEST)
+        # opaque skin around the eyes first: its depth culls the hidden parts
+        # of the eyeballs before they are shaded
+        self._set(skin, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids), "u_pass": 0})
+        near_vao.render()
+
+        eye_prog = self.programs["eye"]
+        self._set(eye_prog, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids),
+                             "u_pupil_r": pupil_r})
+        for i, (q, c) in enumerate(zip(quats, self._centres_mm)):
+            rot = rig.quaternion_to_matrix(q)
+            self._set(eye_prog, {"u_rot": tuple(float(x) for x in rot.T.ravel()),
+                                 "u_centre": tuple(map(float, c)), "u_eye": i})
+            self._eye_vao.render()
+
+        # then the anti-aliased fissure edges and the lashes, blended over the eyes
+        ctx.enable(ctx.BLEND)
+        ctx.blend_func = ctx.SRC_ALPHA, ctx.ONE_MINUS_SRC_ALPHA
+        ctx.depth_func = "<"
+        self._set(skin, {"u_pass": 1})
+        near_vao.render()
+
+        if show_look_point and not ids:
+            ctx.disable(ctx.DEPTH_TEST)
+            px, py = self.look_point_to_pixel(state.target_x_deg, state.target_y_deg, vp,
+                                              target_height=self._fb_height)
+            r_px = max(4.0, 0.011 * vp[2]) + 1.5
+            gx = px - vp[0]
+            gy = (self._fb_height - py) - vp[1]      # GL y inside the viewport
+            self._set(self.programs["dot"], {
+                "u_centre_ndc": (2.0 * gx / vp[2] - 1.0, 2.0 * gy / vp[3] - 1.0),
+                "u_radius_ndc": (2.0 * r_px / vp[2], 2.0 * r_px / vp[3]),
+                "u_radius_px": r_px})
+            self._dot_vao.render(ctx.TRIANGLE_STRIP)
+        ctx.disable(ctx.BLEND)
+        ctx.depth_func = "<"
+        ctx.disable(ctx.DEPTH_TEST)
+        ctx.scissor = None
+
+    def _background(self, w: int, h: int, mvp: tuple[float, ...]) -> Any:
+        """The static background texture for a ``w x h`` viewport (made once per size)."""
+        if self._bg.get("size") != (w, h):
+            for key in ("fbo", "depth", "tex"):
+                if key in self._bg:
+                    obj = self._bg.pop(key)
+                    self._res.remove(obj)
+                    obj.release()
+            ctx = self.ctx
+            tex = self._keep(ctx.texture((w, h), 4))
+            depth = self._keep(ctx.depth_renderbuffer((w, h)))
+            fbo = self._keep(ctx.framebuffer([tex], depth))
+            fbo.use()
+            ctx.viewport = (0, 0, w, h)
+            ctx.scissor = None
+            fbo.clear(*CLEAR_RGB, 1.0, depth=1.0)
+            ctx.enable(ctx.DEPTH_TEST)
+            self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": 0})
+            self._skin_vaos[0].render()
+            self._bg = {"size": (w, h), "fbo": fbo, "depth": depth, "tex": tex}
+        return self._bg["tex"]
+
+    # ------------------------------------------------------- look point <-> px
+    def _scale(self, viewport: Viewport) -> float:
+        """Pixels per unit of ``tan(gaze)`` on the look plane."""
+        return viewport[2] / 2.0 / math.tan(math.radians(LOOK_HALF_WIDTH_DEG))
+
+    def _top(self, viewport: Viewport, target_height: int | None) -> float:
+        h = target_height if target_height is not None else self._fb_height
+        if h is None:
+            h = viewport[1] + viewport[3]
+        return float(h - (viewport[1] + viewport[3]))     # viewport top, in window px
+
+    def look_point_to_pixel(self, x_deg: float, y_deg: float, viewport: Viewport, *,
+                            target_height: int | None = None) -> tuple[float, float]:
+        """Window pixel (origin top-left, y down) of a look point in degrees.
+
+        ``viewport`` is ``(x, y, w, h)`` in GL pixels.  The window height is
+        ``target_height`` if given, else the height of the framebuffer last
+        rendered into, else ``y + h``.  The viewport centre is gaze (0, 0);
+        its half-width spans :data:`LOOK_HALF_WIDTH_DEG` on the look plane
+        (square pixels, tangent-plane mapping as in :mod:`eyeviewer.sim.geometry`).
+        """
+        k = self._scale(viewport)
+        cx = viewport[0] + viewport[2] / 2.0
+        cy = self._top(viewport, target_height) + viewport[3] / 2.0
+        return (cx + k * math.tan(math.radians(x_deg)), cy - k * math.tan(math.radians(y_deg)))
+
+    def pixel_to_look_point(self, px: float, py: float, viewport: Viewport, *,
+                            target_height: int | None = None) -> tuple[float, float]:
+        """Inverse of :meth:`look_point_to_pixel`: window pixel -> gaze (deg)."""
+        k = self._scale(viewport)
+        cx = viewport[0] + viewport[2] / 2.0
+        cy = self._top(viewport, target_height) + viewport[3] / 2.0
+        return (math.degrees(math.atan((px - cx) / k)), math.degrees(math.atan((cy - py) / k)))
+
+    # --------------------------------------------------------------- release
+    def release(self) -> None:
+        """Release every GL object this renderer created (idempotent)."""
+        while self._res:
+            obj = self._res.pop()
+            try:
+                obj.release()
+            except Exception:  # pragma: no cover - context already gone
+                pass

@@ -1,0 +1,66 @@
+#version 330
+// Skin around the eyes, with the palpebral fissures cut out where the lids are
+// open, the moist lid rim, lash lines and lashes.  Drawn twice:
+// u_pass 0: opaque skin only (writes depth, so the eyes behind are culled early);
+// u_pass 1: after the eyes, blends the anti-aliased fissure edge and lashes.
+#include "common.glsl"
+#include "lids.glsl"
+
+uniform sampler2D u_skin;     // R pores, G blotches (tileable)
+uniform int u_pass;
+
+in vec3 v_world;
+in vec3 v_colour;
+out vec4 f_color;
+
+float hash(float n) { return fract(sin(n) * 43758.5453); }
+
+void main() {
+    int e = lid_eye(v_world);
+    vec4 lid = u_lid[e];
+    vec3 d = v_world - u_eye_centre[e];
+    float s = d.x * lid.z;
+    vec2 m = lid_margins(s, lid);
+    float phi = lid_phi(d);
+    float inside = min(m.x - phi, phi - m.y);                 // deg; > 0 inside the opening
+    float fw = max(fwidth(inside), 1e-4);
+    float cover = inside <= 0.0 ? 1.0 : 1.0 - clamp(inside / fw, 0.0, 1.0);
+    bool upper = (m.x - phi) < (phi - m.y);
+    float uu = s > 0.0 ? s / W_LAT : s / W_MED;
+
+    if (u_ids == 1) {
+        if (inside > 0.0 || u_pass == 1) discard;
+        f_color = vec4(0.0, 0.0, 0.0, 1.0);
+        return;
+    }
+
+    // lashes: thin dark strands hanging over the opening just below the upper margin
+    float open_deg = m.x - m.y;
+    float strand = 0.0;
+    float below = m.x - phi;                                   // deg below the upper margin
+    if (upper && open_deg > 0.0 && below > 0.0) {
+        float k = s * 3.4;
+        float id = floor(k);
+        float f = fract(k) - 0.5 + 0.4 * (hash(id) - 0.5);
+        float len = 1.2 + 2.4 * hash(id + 7.0);
+        strand = smoothstep(0.24, 0.06, abs(f)) * clamp(1.0 - below / len, 0.0, 1.0);
+        strand *= smoothstep(1.0, 0.55, abs(uu)) * (0.45 + 0.55 * smoothstep(-0.8, 0.8, uu));
+        strand *= clamp(open_deg / 6.0, 0.0, 1.0);
+    }
+    float a = max(cover, 0.85 * strand);
+    if (u_pass == 0 && a < 1.0) discard;
+    if (u_pass == 1 && (a >= 1.0 || a <= 0.0)) discard;
+
+    vec2 t = texture(u_skin, v_world.xy / 6.0).rg - 0.5;
+    vec3 col = v_colour * (1.0 + 0.14 * t.r + 0.10 * t.g);
+    // the margin: moist pink rim, then the dark lash line (upper lid strong, lower faint)
+    float beyond = max(-inside, 0.0);                          // deg outside the opening
+    float fis = smoothstep(1.0, 0.75, abs(uu));
+    float rim = clamp(1.0 - beyond / 1.6, 0.0, 1.0) * fis * step(0.02, lid.x);
+    col = mix(col, vec3(0.42, 0.17, 0.15), 0.6 * rim);
+    float lashline = upper ? clamp(1.0 - (beyond - 0.3) / 2.6, 0.0, 1.0)
+                           : 0.3 * clamp(1.0 - (beyond - 0.2) / 1.4, 0.0, 1.0);
+    col = mix(col, vec3(0.02, 0.015, 0.015), 0.85 * lashline * fis * step(0.02, lid.x));
+    col = mix(col, vec3(0.015, 0.01, 0.01), strand);
+    f_color = vec4(to_srgb(col), a);
+}
