@@ -1,0 +1,258 @@
+"""``eyeviewer export``: a simulated run rendered off-screen to H.264 MP4 or PNGs.
+
+Frames are sampled from the streaming :class:`~eyeviewer.sim.Simulator` at the
+video's frame times ``k / fps``, rendered with EGL (:class:`OffscreenRenderer`),
+and handed to a writer thread through a small bounded queue, so rendering and
+encoding overlap and memory stays flat however long the video.  Output is
+atomic: the final name appears only when the file (or every PNG) is complete.
+"""
+
+from __future__ import annotations
+
+import queue
+import sys
+import threading
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .atomic import OutputError, atomic_file, atomic_files, check_writable_dir
+
+VIDEO_SUFFIXES = (".mp4",)
+#: libx264 settings (yuv420p for players everywhere)
+H264_OPTIONS = {"crf": "20", "preset": "veryfast"}
+
+
+class ExportError(Exception):
+    """Bad export request (reported as one line, exit status 2)."""
+
+
+def output_kind(out: str) -> str:
+    """``"mp4"`` or ``"png"`` for an ``--out`` value; ExportError otherwise."""
+    p = Path(out)
+    if out.endswith(("/", "\\")) or p.is_dir():
+        return "png"
+    if p.suffix.lower() in VIDEO_SUFFIXES:
+        return "mp4"
+    raise ExportError(f"--out {out}: unknown output type {p.suffix or '(none)'!r}; allowed: "
+                      "FILE.mp4 or a folder DIR/ for PNG frames")
+
+
+def frame_count(duration_s: float, fps: int) -> int:
+    """Frames at times ``k / fps`` for ``k = 0 .. n-1`` covering ``duration_s``."""
+    return max(1, int(round(duration_s * fps)))
+
+
+class _Writer:
+    """A thread that consumes frames from a bounded queue and writes them."""
+
+    _STOP = object()
+
+    def __init__(self, sink: Callable[[NDArray[np.uint8]], None], depth: int = 4) -> None:
+        self._sink = sink
+        self._q: queue.Queue[Any] = queue.Queue(maxsize=depth)
+        self.error: BaseException | None = None
+        self._abort = threading.Event()
+        self._t = threading.Thread(target=self._run, name="eyeviewer-writer", daemon=True)
+        self._t.start()
+
+    def _run(self) -> None:
+        while True:
+            item = self._q.get()
+            if item is self._STOP:
+                return
+            if self._abort.is_set() or self.error is not None:
+                continue
+            try:
+                self._sink(item)
+            except BaseException as e:  # reported in the main thread
+                self.error = e
+
+    def put(self, frame: NDArray[np.uint8]) -> None:
+        if self.error is not None:
+            raise self.error
+        self._q.put(frame)
+
+    def close(self, abort: bool = False) -> None:
+        if abort:
+            self._abort.set()
+            while True:           # drop queued frames so the thread sees STOP quickly
+                try:
+                    self._q.get_nowait()
+                except queue.Empty:
+                    break
+        self._q.put(self._STOP)
+        self._t.join()
+        if self.error is not None and not abort:
+            raise self.error
+
+
+class Mp4Sink:
+    """H.264 yuv420p MP4 through PyAV; call with ``(H, W, 3) uint8`` frames."""
+
+    def __init__(self, path: Path, size: tuple[int, int], fps: int) -> None:
+        import av
+        self._av = av
+        self._c = av.open(str(path), mode="w", format="mp4")
+        s = self._c.add_stream("libx264", rate=fps)
+        s.width, s.height = size
+        s.pix_fmt = "yuv420p"
+        s.options = dict(H264_OPTIONS)
+        self._s = s
+        self._k = 0
+
+    def __call__(self, rgb: NDArray[np.uint8]) -> None:
+        frame = self._av.VideoFrame.from_ndarray(rgb, format="rgb24")
+        frame.pts = self._k
+        self._k += 1
+        for packet in self._s.encode(frame):
+            self._c.mux(packet)
+
+    def close(self) -> None:
+        try:
+            for packet in self._s.encode(None):
+                self._c.mux(packet)
+        finally:
+            self._c.close()
+
+    def abort(self) -> None:
+        try:
+            self._c.close()
+        except Exception:
+            pass
+
+
+class PngSink:
+    """Zero-padded PNG frames ``frame_000000.png`` ... into a folder."""
+
+    def __init__(self, folder: Path, n_frames: int) -> None:
+        self._dir = folder
+        self._width = max(6, len(str(n_frames - 1)))
+        self._k = 0
+
+    def __call__(self, rgb: NDArray[np.uint8]) -> None:
+        from PIL import Image
+        name = self._dir / f"frame_{self._k:0{self._width}d}.png"
+        Image.fromarray(rgb).save(name, compress_level=3)
+        self._k += 1
+
+    def close(self) -> None:
+        pass
+
+    def abort(self) -> None:
+        pass
+
+
+def iter_states(sim: Any, n_frames: int, fps: int) -> Iterator[Any]:
+    """Eye states at the frame times ``k / fps`` (streaming; samples stay in ``sim``)."""
+    yield sim.state()
+    for k in range(1, n_frames):
+        yield sim.advance_to_ns(round(k * 1e9 / fps))
+
+
+def export_frames(frames: Iterator[NDArray[np.uint8]], out: Path, kind: str,
+                  size: tuple[int, int], fps: int, n_frames: int,
+                  progress: Any = None) -> None:
+    """Write ``frames`` atomically to ``out`` (an MP4 file or a PNG folder)."""
+    if kind == "mp4":
+        with atomic_file(out, suffix=".mp4") as tmp:
+            _drain(frames, Mp4Sink(tmp, size, fps), progress)
+            _default_mode(tmp)
+    else:
+        with atomic_files(out) as stage:
+            _drain(frames, PngSink(stage, n_frames), progress)
+
+
+def _default_mode(path: Path) -> None:
+    """Give a temporary file the mode a plainly created file would have (umask)."""
+    import os
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(path, 0o666 & ~mask)
+
+
+def _drain(frames: Iterator[NDArray[np.uint8]], sink: Any, progress: Any) -> None:
+    writer = _Writer(sink)
+    try:
+        for img in frames:
+            writer.put(img)
+            if progress is not None:
+                progress.update(1)
+        writer.close()
+        sink.close()
+    except BaseException:
+        writer.close(abort=True)
+        sink.abort()
+        raise
+
+
+def _fail(message: str) -> int:
+    print(f"eyeviewer export: error: {message}", file=sys.stderr)
+    return 2
+
+
+def run_export(args: Any, params: Any, source: Any) -> int:
+    """The ``export`` command.  Returns the exit status (2 for bad output paths)."""
+    from ..sim import Simulator
+    from ..sim.recording import SampleBlock
+    out_text = str(args.out)
+    try:
+        kind = output_kind(out_text)
+    except ExportError as e:
+        return _fail(str(e))
+    out = Path(out_text)
+    w, h = (int(v) for v in args.size)
+    if kind == "mp4" and (w % 2 or h % 2):
+        return _fail(f"--size {w}x{h}: H.264 (yuv420p) needs an even width and height")
+    try:
+        check_writable_dir(out if kind == "png" else out.parent)
+    except OutputError as e:
+        return _fail(f"--out {out_text}: {e}")
+
+    fps = int(args.fps)
+    duration_s = float(args.duration)
+    n = frame_count(duration_s, fps)
+    sim = Simulator(params, seed=args.seed, source=source)
+    blocks: list[Any] = []
+
+    try:
+        from ..render import OffscreenRenderer
+        renderer = OffscreenRenderer((w, h), eyes=1 if args.single_eye else 2,
+                                     plane_distance_m=params.geometry.plane_distance_m)
+    except Exception as e:  # no EGL / GL 3.3
+        return _fail(f"cannot create an off-screen OpenGL context (EGL): {e}")
+
+    def frames() -> Iterator[NDArray[np.uint8]]:
+        for state in iter_states(sim, n, fps):
+            blocks.append(sim.pop_samples())
+            yield renderer.render(state)
+
+    from tqdm import tqdm
+    bar = tqdm(total=n, unit="frame", desc="export", disable=not sys.stderr.isatty(),
+               leave=False)
+    try:
+        export_frames(frames(), out, kind, (w, h), fps, n, progress=bar)
+    except OutputError as e:
+        return _fail(f"--out {out_text}: {e}")
+    except OSError as e:
+        return _fail(f"--out {out_text}: cannot write: {e.strerror or e}")
+    finally:
+        bar.close()
+        renderer.release()
+
+    written = [out]
+    if getattr(args, "gaze", False):
+        from .gaze import write_gaze
+        sim.advance_to_ns(round(duration_s * 1e9))
+        blocks.append(sim.pop_samples())
+        rec = sim.recording(SampleBlock.concat(blocks), duration_s)
+        folder = out if kind == "png" else (out.parent if str(out.parent) else Path("."))
+        try:
+            written += list(write_gaze(rec, folder, fmt="bids"))
+        except Exception as e:
+            return _fail(f"--gaze: cannot write the gaze data in {folder}: {e}")
+    for p in written:
+        print(p)
+    return 0
