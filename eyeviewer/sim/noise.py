@@ -71,7 +71,7 @@ class NoiseProcess:
     history : number of white samples kept for warming up a replaced filter.
     """
 
-    _TRIM_AT = 1 << 21
+    _TRIM_AT = 1 << 19   # trim when this many values are held (keeps copies small)
 
     def __init__(self, sos: NDArray[np.float64] | None, fs_hz: float,
                  rng: np.random.Generator, history: int = 100_000) -> None:
@@ -107,8 +107,8 @@ class NoiseProcess:
         need = self._len + k
         if need > self._y.size:
             cap = max(need, 2 * self._y.size)
-            self._y = np.concatenate([self._y[:self._len], np.zeros(cap - self._len)])
-            self._w = np.concatenate([self._w[:self._len], np.zeros(cap - self._len)])
+            self._y = np.concatenate([self._y[:self._len], np.empty(cap - self._len)])
+            self._w = np.concatenate([self._w[:self._len], np.empty(cap - self._len)])
         w = self._rng.standard_normal(k)
         if self._sos is None:
             y = w

@@ -36,7 +36,7 @@ class SampleBlock:
     """Tracker samples as columns of equal length (int64 ns times, float64 values)."""
 
     KEYS = ("t_ns", "x", "y", "pupil_tracked", "x_clean", "y_clean", "x_target", "y_target",
-            "pupil_mm", "lid", "label")
+            "lid", "label")
 
     def __init__(self, cols: dict[str, NDArray[Any]]) -> None:
         self.cols = {k: cols[k] for k in self.KEYS}

@@ -73,7 +73,7 @@ class EyeState:
 class _Buffered:
     """Standard normals from one generator, drawn in chunks, consumed in order."""
 
-    def __init__(self, rng: np.random.Generator, chunk: int = 8192) -> None:
+    def __init__(self, rng: np.random.Generator, chunk: int = 1 << 16) -> None:
         self._rng = rng
         self._chunk = chunk
         self._buf = np.zeros(0)
@@ -83,12 +83,13 @@ class _Buffered:
         have = self._buf.size - self._pos
         if have < k:
             more = self._rng.standard_normal(max(k - have, self._chunk))
-            self._buf = np.concatenate([self._buf[self._pos:], more])
+            self._buf = np.concatenate([self._buf[self._pos:], more]) if have else more
             self._pos = 0
         return self._buf[self._pos:self._pos + k]
 
     def take(self, k: int) -> NDArray[np.float64]:
-        out = self.peek(k).copy()
+        """The next ``k`` draws (a view: the buffer is replaced, never overwritten)."""
+        out = self.peek(k)
         self._pos += k
         return out
 
@@ -129,6 +130,8 @@ class Simulator:
     step are collected for :meth:`pop_samples`.  :meth:`set_target` sets the next
     look point (interactive source), :meth:`set_params` changes the model live.
     """
+
+    _CHUNK = 1 << 15
 
     def __init__(self, params: Params | None = None, seed: int = 0,
                  source: LookPointSource | None = None) -> None:
@@ -333,9 +336,17 @@ class Simulator:
         """All signals at times ``t`` (int64 ns, non-decreasing)."""
         p = self._params
         seg = self._seg
-        i = np.searchsorted(seg["t0"], t, side="right") - 1
-        t0 = seg["t0"][i]
-        u = (t - t0) / seg["dur"][i]
+        # t is sorted: find the segments spanned, then expand (cheaper than a
+        # binary search per sample).
+        st0 = seg["t0"]
+        lo = int(np.searchsorted(st0, t[0], side="right")) - 1
+        hi = int(np.searchsorted(st0, t[-1], side="right")) - 1
+        if lo == hi:
+            i = np.full(t.shape, lo)
+        else:
+            cuts = np.searchsorted(t, st0[lo + 1:hi + 1], side="left")
+            i = np.repeat(np.arange(lo, hi + 1), np.diff(cuts, prepend=0, append=t.size))
+        u = (t - st0[i]) / seg["dur"][i]
         hq = quintic(u)
         x0, y0 = seg["x0"][i], seg["y0"][i]
         x = x0 + hq * (seg["x1"][i] - x0)
@@ -348,18 +359,17 @@ class Simulator:
         lid = np.ones(t.shape)
         if p.blink.enabled and self._blk.n:
             b0, bc, b1 = self._blk["t0"], self._blk["tc"], self._blk["t1"]
-            j = np.searchsorted(b0, t, side="right") - 1
-            inb = j >= 0
-            jj = np.maximum(j, 0)
-            inb &= t < b1[jj]
-            if inb.any():
-                tb, jb = t[inb], jj[inb]
-                closing = tb < bc[jb]
-                op = np.where(closing,
-                              1.0 - quintic((tb - b0[jb]) / (bc[jb] - b0[jb])),
-                              quintic((tb - bc[jb]) / (b1[jb] - bc[jb])))
-                lid[inb] = op
-                label[inb] = BLINK
+            first = int(np.searchsorted(b1, t[0], side="right"))   # first blink ending after t[0]
+            last = int(np.searchsorted(b0, t[-1], side="right"))   # blinks starting <= t[-1]
+            for j in range(first, last):
+                ka, kb = np.searchsorted(t, [b0[j], b1[j]], side="left")
+                if ka == kb:
+                    continue
+                tb = t[ka:kb]
+                kc = int(np.searchsorted(tb, bc[j], side="left"))
+                lid[ka:ka + kc] = 1.0 - quintic((tb[:kc] - b0[j]) / (bc[j] - b0[j]))
+                lid[ka + kc:kb] = quintic((tb[kc:] - bc[j]) / (b1[j] - bc[j]))
+                label[ka:kb] = BLINK
         q = p.pupil
         if q.unrest and q.amplitude > 0:
             pupil = np.clip(q.d0_mm * (1.0 + q.amplitude * self._pupil.interp(gi, gf)), q.min_mm, q.max_mm)
@@ -385,28 +395,30 @@ class Simulator:
             out.update(x=xt, y=yt, pupil_tracked=pt)
         return out
 
-    def _sample_times(self, t_end: int) -> NDArray[np.int64]:
-        """Sample times in [next sample, t_end], consuming their period draws."""
-        p = self._params
-        if self._next_sample_ns > t_end:
+    def _sample_chunk(self, t_end: int, max_k: int) -> NDArray[np.int64]:
+        """Up to ``max_k`` sample times in [next sample, t_end], consuming their periods.
+
+        Sample j's successor comes ``max(rint(1e9/F + sd z_j), h)`` ns later, z_j
+        being the j-th draw of the period stream, whatever the chunking.
+        """
+        nxt = self._next_sample_ns
+        if nxt > t_end:
             return np.zeros(0, dtype=np.int64)
+        p = self._params
         nominal = NS / p.sampling.rate_hz
         sd = p.sampling.period_sd_ms * 1e6
         h = int(round(p.clock.h_s * NS))
-        out = []
-        nxt = self._next_sample_ns
-        while nxt <= t_end:
-            k = int((t_end - nxt) / nominal * 1.02) + 16
-            z = self._periods.peek(k)
-            per = np.maximum(np.rint(nominal + sd * z).astype(np.int64), h)
-            times = nxt + np.concatenate([[0], np.cumsum(per)])
-            m = int(np.searchsorted(times, t_end, side="right"))  # times[:m] <= t_end
-            m = min(m, k)
-            out.append(times[:m])
-            self._periods.take(m)
-            nxt = int(times[m])
-        self._next_sample_ns = nxt
-        return np.concatenate(out) if len(out) > 1 else out[0]
+        k = min(int((t_end - nxt) / nominal * 1.02) + 16, max_k)
+        per = np.rint(self._periods.peek(k) * sd + nominal).astype(np.int64)
+        np.maximum(per, h, out=per)
+        times = np.empty(k + 1, dtype=np.int64)
+        times[0] = nxt
+        np.cumsum(per, out=times[1:])
+        times[1:] += nxt
+        m = min(int(np.searchsorted(times, t_end, side="right")), k)  # times[:m] <= t_end
+        self._periods.take(m)
+        self._next_sample_ns = int(times[m])
+        return times[:m]
 
     def _make_state(self, ev: dict[str, NDArray], k: int = -1) -> EyeState:
         p = self._params
@@ -442,9 +454,31 @@ class Simulator:
         self._t_ns = int(t_ns)
         self._extend(self._t_ns)
         self._extend_blinks(self._t_ns)
-        ts = self._sample_times(self._t_ns)
-        if ts.size:
-            self._pending.append(SampleBlock(self._evaluate(ts, tracked=True)))
+        # Evaluate in cache-sized chunks, each written straight into the output
+        # columns: the same values as one big call (every sample is a pure function
+        # of its time and the streams), without gigabytes of temporaries.
+        nominal = NS / self._params.sampling.rate_hz
+        cap = max(int((self._t_ns - self._next_sample_ns) / nominal * 1.02) + 64, 0)
+        out: dict[str, NDArray] | None = None
+        pos = 0
+        while True:
+            ts = self._sample_chunk(self._t_ns, self._CHUNK)
+            m = ts.size
+            if not m:
+                break
+            ev = self._evaluate(ts, tracked=True)
+            if out is None:
+                out = {k: np.empty(max(cap, m), dtype=ev[k].dtype) for k in SampleBlock.KEYS}
+            elif pos + m > out["t_ns"].size:
+                out = {k: np.concatenate([v[:pos], np.empty(max(pos + m, 2 * pos), v.dtype)])
+                       for k, v in out.items()}
+            for k in SampleBlock.KEYS:
+                out[k][pos:pos + m] = ev[k]
+            pos += m
+            for proc in (self._jx, self._jy, self._pupil):
+                proc.trim(int(int(ts[-1]) * proc.fs_hz / NS) - 16)
+        if out is not None:
+            self._pending.append(SampleBlock({k: v[:pos] for k, v in out.items()}))
         for proc in (self._jx, self._jy, self._pupil):
             proc.trim(int(self._t_ns * proc.fs_hz / NS) - 16)
         return self.state()

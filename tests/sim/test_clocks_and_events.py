@@ -159,9 +159,10 @@ def test_labels_and_events_agree():
 
 def test_pupil_unrest_in_physiological_range():
     p = Params().replace(**{"pupil.amplitude": 2.0})
+    p = p.replace(**{"blink.enabled": False})
     rec = simulate(300.0, params=p, seed=1, rate_hz=100.0)
-    d = rec.samples["pupil_mm"]
+    d = rec.to_columns()["pupil_size"]
     assert d.min() >= 2.0 and d.max() <= 8.0
     assert d.std() > 0.1
     assert np.all(simulate(5.0, params=p.replace(**{"pupil.unrest": False}),
-                           rate_hz=100).samples["pupil_mm"] == 4.0)
+                           rate_hz=100).to_columns()["pupil_size"] == 4.0)
