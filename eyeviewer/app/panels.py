@@ -82,9 +82,10 @@ def layout(width: int, height: int, show_panels: bool, n_sides: int) -> Layout:
 
 
 # ---------------------------------------------------------------- helpers
-def _record(app: AppState, key: str) -> None:
+def _record(app: AppState, key: str, width: float | None = None) -> None:
+    """Remember the last item's rectangle (its frame only if ``width`` is given)."""
     a, b = imgui.get_item_rect_min(), imgui.get_item_rect_max()
-    app.ui_rects[key] = (a.x, a.y, b.x, b.y)
+    app.ui_rects[key] = (a.x, a.y, b.x if width is None else a.x + width, b.y)
 
 
 def _place(rect: tuple[int, int, int, int]) -> None:
@@ -97,8 +98,9 @@ def slider(app: AppState, label: str, dotted: str, fmt: str, log: bool) -> None:
     lo, hi = field_info(dotted)["range"]
     cur = float(getattr(getattr(app.edited[0].params, dotted.split(".")[0]), dotted.split(".")[1]))
     flags = imgui.SliderFlags_.logarithmic if log else 0
+    width = imgui.calc_item_width()
     changed, v = imgui.slider_float(label, cur, float(lo), float(hi), fmt, flags)
-    _record(app, dotted)
+    _record(app, dotted, width)
     if changed:
         st.apply_param(app, dotted, float(min(max(v, lo), hi)))
 
@@ -191,6 +193,19 @@ def compare_panel(app: AppState) -> None:
             imgui.text(f"left is {left}, right is {'B' if left == 'A' else 'A'}")
 
 
+def display_panel(app: AppState) -> None:
+    if not imgui.collapsing_header("Display"):
+        return
+    _, app.auto_scale = imgui.checkbox(f"auto quality (hold {app.target_fps:g} fps)",
+                                       app.auto_scale)
+    changed, v = imgui.slider_float("eye resolution", app.render_scale,
+                                    app.min_render_scale, 1.0, "%.2f")
+    if changed:
+        app.render_scale = v
+        app.auto_scale = False
+    imgui.text_disabled("F1 panels, space pause, R reset, S screenshot")
+
+
 def controls_window(app: AppState, rect: tuple[int, int, int, int]) -> None:
     _place(rect)
     imgui.begin("Controls", None, _FIXED)
@@ -198,6 +213,7 @@ def controls_window(app: AppState, rect: tuple[int, int, int, int]) -> None:
     source_panel(app)
     run_panel(app)
     compare_panel(app)
+    display_panel(app)
     if app.message:
         imgui.separator()
         imgui.text_wrapped(app.message)
@@ -281,8 +297,9 @@ def status_overlay(app: AppState) -> None:
     fps = 1000.0 / ms if ms > 0 else 0.0
     s = app.sides[0].state
     label = s.label if s is not None else ""
+    res = "" if app.render_scale >= 0.999 else f"   eyes at {app.render_scale:.2f}x"
     imgui.text(f"{ms:5.1f} ms/frame ({fps:4.0f} fps)   t = {app.t_ns / 1e9:7.2f} s"
-               f"{'   PAUSED' if app.paused else ''}   {label}")
+               f"{'   PAUSED' if app.paused else ''}   {label}{res}")
     imgui.end()
 
 

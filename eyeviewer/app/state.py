@@ -278,6 +278,11 @@ class AppState:
     message: str = ""
     screenshot_requests: list[str] = field(default_factory=list)
     quit: bool = False
+    render_scale: float = 1.0         # eyes' internal resolution / window resolution
+    auto_scale: bool = True           # adapt render_scale to hold target_fps
+    min_render_scale: float = 0.3
+    target_fps: float = 60.0
+    frames_since_adapt: int = 0
     ui_rects: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
     blind_rng: np.random.Generator = field(default_factory=np.random.default_rng)
     t_ns: int = 0                     # simulated time of the last tick (int ns)

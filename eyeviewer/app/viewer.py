@@ -60,6 +60,8 @@ def run_view(args: argparse.Namespace, params: Params, source: LookPointSource) 
     clock = st.FixedClock() if frames else st.WallClock()
     app = st.make_app_state(params, source, seed=getattr(args, "seed", 0) or 0,
                             compare=bool(getattr(args, "compare", False)), clock=clock)
+    if frames:          # scripted runs: full resolution, reproducible pictures
+        app.auto_scale = False
     try:
         gui = open_window(app, tuple(getattr(args, "size", None) or (1280, 720)))
     except WindowError as e:

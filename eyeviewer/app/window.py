@@ -22,6 +22,7 @@ from typing import Any
 
 import glfw
 import moderngl
+import numpy as np
 from imgui_bundle import imgui, implot
 
 from . import panels, state as st
@@ -35,6 +36,83 @@ STAGES = ("sim", "eyes", "ui", "ui_draw", "swap")
 
 class WindowError(RuntimeError):
     """The window or its OpenGL context cannot be created."""
+
+
+_BLIT_VS = """
+#version 330
+in vec2 in_pos;
+out vec2 v_uv;
+uniform vec4 u_uv;           // (u0, v0, u1, v1) of the region to show
+void main() {
+    vec2 t = in_pos * 0.5 + 0.5;
+    v_uv = mix(u_uv.xy, u_uv.zw, t);
+    gl_Position = vec4(in_pos, 0.0, 1.0);
+}
+"""
+_BLIT_FS = """
+#version 330
+uniform sampler2D u_tex;
+in vec2 v_uv;
+out vec4 f_color;
+void main() { f_color = vec4(texture(u_tex, v_uv).rgb, 1.0); }
+"""
+
+
+class EyeTarget:
+    """An off-screen framebuffer for the eye views at ``scale`` x their window
+    size, shown by drawing one linearly filtered quad over the eye area.
+
+    Used when the eyes are drawn below full resolution (a slow GL, such as Mesa
+    llvmpipe); at scale 1 the renderer draws straight into the window instead.
+    Its GL objects are made once per size and released in :meth:`release`.
+    """
+
+    def __init__(self, ctx: moderngl.Context) -> None:
+        self.ctx = ctx
+        self.prog = ctx.program(vertex_shader=_BLIT_VS, fragment_shader=_BLIT_FS)
+        self.prog["u_tex"].value = 0
+        quad = np.array([-1, -1, 1, -1, -1, 1, 1, 1], dtype="f4")
+        self.vbo = ctx.buffer(quad.tobytes())
+        self.vao = ctx.vertex_array(self.prog, [(self.vbo, "2f", "in_pos")])
+        self.size = (0, 0)
+        self.fbo: moderngl.Framebuffer | None = None
+        self._tex: moderngl.Texture | None = None
+        self._depth: moderngl.Renderbuffer | None = None
+
+    def ensure(self, w: int, h: int) -> moderngl.Framebuffer:
+        """A framebuffer of at least ``w`` x ``h`` (grown in steps of 64 px)."""
+        need = (max(64, -(-w // 64) * 64), max(64, -(-h // 64) * 64))
+        if self.fbo is None or need[0] > self.size[0] or need[1] > self.size[1]:
+            self._free()
+            self._tex = self.ctx.texture(need, 3)
+            self._tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            self._tex.repeat_x = self._tex.repeat_y = False
+            self._depth = self.ctx.depth_renderbuffer(need)
+            self.fbo = self.ctx.framebuffer([self._tex], self._depth)
+            self.size = need
+        return self.fbo
+
+    def show(self, src: tuple[int, int, int, int], dst: tuple[int, int, int, int]) -> None:
+        """Draw the region ``src`` of the buffer into viewport ``dst`` of the window."""
+        assert self._tex is not None
+        x, y, w, h = src
+        W, H = self.size
+        self.prog["u_uv"].value = (x / W, y / H, (x + w) / W, (y + h) / H)
+        self.ctx.viewport = dst
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        self._tex.use(0)
+        self.vao.render(moderngl.TRIANGLE_STRIP)
+
+    def _free(self) -> None:
+        for obj in (self.fbo, self._tex, self._depth):
+            if obj is not None:
+                obj.release()
+        self.fbo = self._tex = self._depth = None
+
+    def release(self) -> None:
+        self._free()
+        for obj in (self.vao, self.vbo, self.prog):
+            obj.release()
 
 
 @dataclass
@@ -52,6 +130,7 @@ class Gui:
     stage_ms: dict = field(default_factory=lambda: {k: deque(maxlen=600) for k in STAGES})
     cursor: tuple[float, float] = (0.0, 0.0)
     layout: panels.Layout | None = None
+    target: EyeTarget | None = None
 
 
 # ------------------------------------------------------------------- keys
@@ -218,7 +297,7 @@ def open_window(app: AppState, size: tuple[int, int] = (1280, 720), title: str =
     if not _KEYS:
         _KEYS.update(_key_map())
     eyes = EyeRenderer(ctx, eyes=2, plane_distance_m=app.sides[0].params.geometry.plane_distance_m)
-    gui = Gui(window, ctx, eyes, ImguiRenderer(ctx), imgui_ctx, implot_ctx)
+    gui = Gui(window, ctx, eyes, ImguiRenderer(ctx), imgui_ctx, implot_ctx, target=EyeTarget(ctx))
     _install_callbacks(gui, app)
     return gui
 
@@ -226,6 +305,8 @@ def open_window(app: AppState, size: tuple[int, int] = (1280, 720), title: str =
 def close_window(gui: Gui) -> None:
     """Release every GL object, then the imgui contexts and the window."""
     gui.imgui_renderer.release()
+    if gui.target is not None:
+        gui.target.release()
     release = getattr(gui.eyes, "release", None)
     if release is not None:
         release()
@@ -236,11 +317,55 @@ def close_window(gui: Gui) -> None:
 
 
 # ------------------------------------------------------------------- frame
+def draw_eyes(gui: Gui, app: AppState, lay: panels.Layout, fb_h: int) -> None:
+    """The eye pair(s): straight into the window at render scale 1, else into
+    the off-screen target at ``app.render_scale`` and scaled up."""
+    sc = fb_scale(gui)
+    views = [(side, gl_viewport(r, fb_h, sc)) for side, r in zip(app.placement(), lay.eyes)]
+    k = app.render_scale
+    if k >= 0.999 or gui.target is None:
+        for side, vp in views:
+            gui.eyes.render(app.display_state(side), gui.ctx.screen, viewport=vp,
+                            show_look_point=True, clear=True)
+        return
+    x0 = min(vp[0] for _, vp in views)
+    y0 = min(vp[1] for _, vp in views)
+    x1 = max(vp[0] + vp[2] for _, vp in views)
+    y1 = max(vp[1] + vp[3] for _, vp in views)
+    small = [(side, (int((vp[0] - x0) * k), int((vp[1] - y0) * k),
+                     max(1, int(vp[2] * k)), max(1, int(vp[3] * k)))) for side, vp in views]
+    w = max(s[0] + s[2] for _, s in small)
+    h = max(s[1] + s[3] for _, s in small)
+    fbo = gui.target.ensure(w, h)
+    for side, vp in small:
+        gui.eyes.render(app.display_state(side), fbo, viewport=vp, show_look_point=True,
+                        clear=True)
+    gui.ctx.screen.use()
+    gui.target.show((0, 0, w, h), (x0, y0, x1 - x0, y1 - y0))
+
+
+def adapt_render_scale(app: AppState, frame_ms: float) -> None:
+    """Auto quality: lower the eyes' internal resolution while frames take longer
+    than the target, raise it again when there is room (never above 1)."""
+    if not app.auto_scale:
+        return
+    target = 1000.0 / app.target_fps
+    if frame_ms > 1.08 * target and app.render_scale > app.min_render_scale:
+        app.render_scale = max(app.min_render_scale,
+                               app.render_scale * max(0.75, (target / frame_ms) ** 0.5))
+    elif frame_ms < 0.7 * target and app.render_scale < 1.0:
+        app.render_scale = min(1.0, app.render_scale * 1.08)
+
+
 def draw_frame(gui: Gui, app: AppState) -> None:
     """One frame: advance the model, draw the eyes, the panels, save screenshots."""
     now = time.perf_counter_ns()
     if gui.last_frame_ns:
         app.frame_ms.append((now - gui.last_frame_ns) / 1e6)
+        app.frames_since_adapt += 1
+        if app.frames_since_adapt >= 20:
+            app.frames_since_adapt = 0
+            adapt_render_scale(app, float(np.median(list(app.frame_ms)[-20:])))
     dt = (now - gui.last_frame_ns) / 1e9 if gui.last_frame_ns else 1 / 60
     gui.last_frame_ns = now
     marks = [now]
@@ -256,10 +381,7 @@ def draw_frame(gui: Gui, app: AppState) -> None:
     ctx.viewport = (0, 0, fw, fh)
     ctx.screen.clear(*BACKGROUND, 1.0, depth=1.0)
     if fw > 0 and fh > 0:
-        sc = fb_scale(gui)
-        for side, rect in zip(app.placement(), lay.eyes):
-            gui.eyes.render(app.display_state(side), ctx.screen,
-                            viewport=gl_viewport(rect, fh, sc), show_look_point=True, clear=False)
+        draw_eyes(gui, app, lay, fh)
         ctx.screen.use()
     marks.append(time.perf_counter_ns())
 
