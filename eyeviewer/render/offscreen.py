@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .renderer import EyeRenderer, Viewport
+from .renderer import EyeRenderer, Viewport, release_framebuffer
 
 
 def create_context(standalone: bool = True) -> Any:
@@ -54,6 +54,7 @@ class OffscreenRenderer:
         self.size = (int(size[0]), int(size[1]))
         self.ctx = create_context()
         self._objs: list[Any] = []
+        self.fbo = self._msaa = None
         try:
             ctx = self.ctx
             w, h = self.size
@@ -88,7 +89,8 @@ class OffscreenRenderer:
             r.release()
             self.renderer = None  # type: ignore[assignment]
         while self._objs:
-            self._objs.pop().release()
+            obj = self._objs.pop()
+            release_framebuffer(obj) if obj in (self.fbo, self._msaa) else obj.release()
         if self.ctx is not None:
             self.ctx.release()
             self.ctx = None

@@ -41,6 +41,18 @@ def perspective(fovy_rad: float, aspect: float, near: float, far: float) -> NDAr
                      [0, 0, -1, 0]], np.float32)
 
 
+def release_framebuffer(fbo: Any) -> None:
+    """Release ``fbo``, first binding framebuffer 0 if ``fbo`` is the bound one.
+
+    (moderngl re-binds the "current" framebuffer after creating another; a
+    released current one would then raise GL_INVALID_OPERATION.)
+    """
+    ctx = fbo.ctx
+    if ctx.fbo is fbo:
+        ctx.detect_framebuffer(0).use()
+    fbo.release()
+
+
 class EyeRenderer:
     """Draws the eye pair (or a single eye) for one state into a framebuffer.
 
@@ -259,7 +271,7 @@ class EyeRenderer:
                 if key in self._bg:
                     obj = self._bg.pop(key)
                     self._res.remove(obj)
-                    obj.release()
+                    release_framebuffer(obj) if key == "fbo" else obj.release()
             ctx = self.ctx
             tex = self._keep(ctx.texture((w, h), 4))
             depth = self._keep(ctx.depth_renderbuffer((w, h)))
@@ -314,6 +326,9 @@ class EyeRenderer:
         while self._res:
             obj = self._res.pop()
             try:
-                obj.release()
+                if type(obj).__name__ == "Framebuffer":
+                    release_framebuffer(obj)
+                else:
+                    obj.release()
             except Exception:  # pragma: no cover - context already gone
                 pass
