@@ -1,0 +1,120 @@
+"""``eyeviewer export`` end to end: MP4 and PNG frames decoded back and checked."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from eyeviewer.cli import main
+from eyeviewer.io import video
+from eyeviewer.sim import Params, Simulator
+
+pytestmark = pytest.mark.gl
+
+SIZE = (160, 90)
+
+
+def reference_frames(n: int, fps: int, seed: int) -> list[np.ndarray]:
+    """The frames export should produce, rendered directly."""
+    from eyeviewer.render import OffscreenRenderer
+    sim = Simulator(Params(), seed=seed)
+    with OffscreenRenderer(SIZE) as r:
+        return [r.render(s) for s in video.iter_states(sim, n, fps)]
+
+
+def test_export_png_sequence_matches_direct_render(tmp_path: Path, ctx: Any) -> None:
+    out = tmp_path / "frames"
+    rc = main(["export", "--duration", "0.5", "--fps", "10", "--size", "160x90",
+               "--seed", "3", "--source", "random", "--out", f"{out}/"])
+    assert rc == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == [f"frame_{k:06d}.png" for k in range(5)]
+    from PIL import Image
+    want = reference_frames(5, 10, seed=3)
+    for name, ref in zip(names, want):
+        img = np.asarray(Image.open(out / name).convert("RGB"))
+        assert img.shape == (90, 160, 3)
+        assert np.array_equal(img, ref), name
+    assert not any(p.name.startswith(".") for p in out.iterdir())
+
+
+def test_export_mp4_decodes_back(tmp_path: Path, ctx: Any) -> None:
+    import av
+    out = tmp_path / "eye.mp4"
+    rc = main(["export", "--duration", "0.6", "--fps", "10", "--size", "160x90",
+               "--seed", "3", "--out", str(out), "--gaze"])
+    assert rc == 0 and out.is_file()
+    with av.open(str(out)) as c:
+        s = c.streams.video[0]
+        assert s.codec_context.name == "h264"
+        assert s.codec_context.pix_fmt == "yuv420p"
+        assert (s.codec_context.width, s.codec_context.height) == SIZE
+        assert float(s.average_rate) == pytest.approx(10.0)
+        frames = [f.to_ndarray(format="rgb24") for f in c.decode(video=0)]
+    assert len(frames) == 6
+    ref = reference_frames(6, 10, seed=3)
+    for got, want in zip(frames, ref):
+        err = np.abs(got.astype(np.int16) - want.astype(np.int16)).mean()
+        assert err < 6.0, err
+    # --gaze: BIDS physio beside the video, covering the whole duration
+    sidecar = out.parent / "sub-01_task-random_recording-eye1_physio.json"
+    assert sidecar.is_file()
+    meta = json.loads(sidecar.read_text())
+    assert meta["PhysioType"] == "eyetrack"
+    assert (out.parent / "sub-01_task-random_recording-eye1_physio.tsv.gz").is_file()
+    leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
+    assert leftovers == []
+
+
+@pytest.mark.parametrize("out, why", [
+    ("eye.avi", "unknown output type"),
+    ("afile/eye.mp4", "not a folder"),
+])
+def test_bad_output_paths_exit_2(tmp_path: Path, capsys: Any, out: str, why: str) -> None:
+    (tmp_path / "afile").write_text("x")
+    rc = main(["export", "--duration", "0.2", "--size", "160x90", "--out", str(tmp_path / out)])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert why in err and len(err.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+def test_odd_size_for_h264_exits_2(tmp_path: Path, capsys: Any) -> None:
+    rc = main(["export", "--duration", "0.2", "--size", "161x90",
+               "--out", str(tmp_path / "eye.mp4")])
+    assert rc == 2 and "even" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("target", ["eye.mp4", "frames/"])
+def test_interrupted_export_leaves_nothing(tmp_path: Path, ctx: Any, monkeypatch: Any,
+                                           capsys: Any, target: str) -> None:
+    """Ctrl-C mid-way: no file under the final name, no temporary left behind."""
+    from eyeviewer.render import OffscreenRenderer
+    calls = {"n": 0}
+    real = OffscreenRenderer.render
+
+    def render(self: Any, state: Any, **kw: Any) -> np.ndarray:
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return real(self, state, **kw)
+
+    monkeypatch.setattr(OffscreenRenderer, "render", render)
+    rc = main(["export", "--duration", "1", "--fps", "10", "--size", "160x90",
+               "--out", f"{tmp_path}/{target}"])
+    assert rc == 130
+    assert "interrupted" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_frame_times_and_counts() -> None:
+    assert video.frame_count(5.0, 30) == 150
+    assert video.frame_count(0.01, 30) == 1
+    sim = Simulator(Params(), seed=1)
+    times = [s.t_s for s in video.iter_states(sim, 4, 25)]
+    assert times == pytest.approx([0.0, 0.04, 0.08, 0.12])
