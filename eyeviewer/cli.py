@@ -84,9 +84,12 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
                    help="blinks on/off")
 
 
-def model_from_args(args: argparse.Namespace, default_source: str = "random"
-                    ) -> tuple[Params, LookPointSource]:
-    """Params and source from the shared options; CLIError on bad input."""
+def model_from_args(args: argparse.Namespace, default_source: str = "random",
+                    headless: bool = True) -> tuple[Params, LookPointSource]:
+    """Params and source from the shared options; CLIError on bad input.
+
+    ``headless`` commands (everything but the viewer) refuse the interactive source.
+    """
     params = Params()
     if args.preset:
         from .io.presets import PresetError, load_preset
@@ -107,6 +110,9 @@ def model_from_args(args: argparse.Namespace, default_source: str = "random"
         source = make_source(args.source or default_source)
     except SourceError as e:
         raise CLIError(str(e)) from None
+    if headless and source.interactive:
+        raise CLIError("--source interactive needs the viewer; allowed here: calibration, "
+                       "reading, random, script:FILE, recorded:FILE")
     return params, source
 
 
@@ -147,9 +153,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from .io.gaze import GazeWriteError, write_gaze
     from .sim import simulate
     params, source = model_from_args(args)
-    if source.interactive:
-        raise CLIError("--source interactive needs the viewer; allowed here: calibration, "
-                       "reading, random, script:FILE, recorded:FILE")
     rec = simulate(args.duration, seed=args.seed, params=params, source=source)
     try:
         paths = write_gaze(rec, Path(args.out), fmt=args.format, subject=args.subject)
@@ -163,24 +166,18 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     from .io.video import run_export
     params, source = model_from_args(args)
-    if source.interactive:
-        raise CLIError("--source interactive needs the viewer; allowed here: calibration, "
-                       "reading, random, script:FILE, recorded:FILE")
     return run_export(args, params, source)
 
 
 def cmd_view(args: argparse.Namespace) -> int:
     from .app.viewer import run_view
-    params, source = model_from_args(args, default_source="interactive")
+    params, source = model_from_args(args, default_source="interactive", headless=False)
     return run_view(args, params, source)
 
 
 def cmd_stimuli(args: argparse.Namespace) -> int:
     from .io.stimuli import run_stimuli
     params, source = model_from_args(args)
-    if source.interactive:
-        raise CLIError("--source interactive needs the viewer; allowed here: calibration, "
-                       "reading, random, script:FILE, recorded:FILE")
     return run_stimuli(args, params, source)
 
 
