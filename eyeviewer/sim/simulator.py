@@ -342,20 +342,24 @@ class Simulator:
         lo = int(np.searchsorted(st0, t[0], side="right")) - 1
         hi = int(np.searchsorted(st0, t[-1], side="right")) - 1
         if lo == hi:
-            i = np.full(t.shape, lo)
+            def col(name: str) -> NDArray:
+                return np.full(t.shape, seg[name][lo])
         else:
             cuts = np.searchsorted(t, st0[lo + 1:hi + 1], side="left")
-            i = np.repeat(np.arange(lo, hi + 1), np.diff(cuts, prepend=0, append=t.size))
-        u = (t - st0[i]) / seg["dur"][i]
+            counts = np.diff(cuts, prepend=0, append=t.size)
+
+            def col(name: str) -> NDArray:
+                return np.repeat(seg[name][lo:hi + 1], counts)
+        u = (t - col("t0")) / col("dur")
         hq = quintic(u)
-        x0, y0 = seg["x0"][i], seg["y0"][i]
-        x = x0 + hq * (seg["x1"][i] - x0)
-        y = y0 + hq * (seg["y1"][i] - y0)
+        x0, y0 = col("x0"), col("y0")
+        x = x0 + hq * (col("x1") - x0)
+        y = y0 + hq * (col("y1") - y0)
         gi, gf = NoiseProcess.grid_position(t, self._jx.fs_hz)
         if p.jitter.enabled and p.jitter.sigma_deg > 0:
             x += p.jitter.sigma_deg * self._jx.interp(gi, gf)
             y += p.jitter.sigma_deg * self._jy.interp(gi, gf)
-        label = seg["kind"][i].astype(np.int8)
+        label = col("kind")
         lid = np.ones(t.shape)
         if p.blink.enabled and self._blk.n:
             b0, bc, b1 = self._blk["t0"], self._blk["tc"], self._blk["t1"]
@@ -375,8 +379,8 @@ class Simulator:
             pupil = np.clip(q.d0_mm * (1.0 + q.amplitude * self._pupil.interp(gi, gf)), q.min_mm, q.max_mm)
         else:
             pupil = np.full(t.shape, q.d0_mm)
-        out = {"t_ns": t, "x_clean": x, "y_clean": y, "x_target": seg["tx"][i],
-               "y_target": seg["ty"][i], "pupil_mm": pupil, "lid": lid, "label": label}
+        out = {"t_ns": t, "x_clean": x, "y_clean": y, "x_target": col("tx"),
+               "y_target": col("ty"), "pupil_mm": pupil, "lid": lid, "label": label}
         if tracked:
             n = t.size
             z = self._tracker.take(2 * n).reshape(n, 2)
