@@ -23,11 +23,9 @@ vec3 env(vec3 r) {           // soft studio environment seen in the wet surfaces
 }
 
 vec4 polar(sampler2D tex, vec2 xy, float v) {
-    float u = atan(xy.y, xy.x) / (2.0 * PI) + 0.5;
-    vec2 uv = vec2(u, v);
-    vec2 gx = dFdx(uv), gy = dFdy(uv);
-    gx.x -= round(gx.x); gy.x -= round(gy.x);                     // seamless at the wrap
-    return textureGrad(tex, uv, gx, gy);
+    // textures are pre-filtered for the sizes they are seen at: no mipmaps, so
+    // no seam where the angle wraps
+    return texture(tex, vec2(atan(xy.y, xy.x) / (2.0 * PI) + 0.5, v));
 }
 
 void main() {
@@ -55,8 +53,7 @@ void main() {
 
     // --- sclera
     vec3 Ns = normalize(p);
-    float ang = acos(clamp(Ns.z, -1.0, 1.0));                       // from the optical axis
-    float vsc = clamp((ang - 0.5) / 1.5708, 0.0, 1.0);
+    float vsc = clamp((0.877 - Ns.z) * 1.14, 0.0, 1.0);              // limbus (0) .. 90 deg back (1)
     vec4 vein = polar(u_sclera, p.xy, vsc);
     vec3 sclera = vec3(0.80, 0.76, 0.72);
     sclera = mix(sclera, vec3(0.80, 0.60, 0.55), 0.35 * smoothstep(0.2, 0.9, vsc));  // pinker off-axis
@@ -97,10 +94,11 @@ void main() {
         vec3 Nwc = u_rot * Nc;
         vec3 R = reflect(-V, Nwc);
         float cosv = max(dot(Nwc, V), 0.0);
-        float F = 0.025 + 0.975 * pow(1.0 - cosv, 5.0);
+        float f1 = 1.0 - cosv, f2 = f1 * f1;
+        float F = 0.025 + 0.975 * f2 * f2 * f1;
         vec3 cornea = under * (1.0 - F) + F * env(R);
-        float hl = pow(max(dot(R, u_key_dir), 0.0), 900.0) * 9.0
-                 + pow(max(dot(R, u_fill_dir), 0.0), 400.0) * 1.2;
+        float hl = smoothstep(0.9965, 0.9993, dot(R, u_key_dir)) * 9.0
+                 + smoothstep(0.990, 0.998, dot(R, u_fill_dir)) * 1.0;
         cornea += vec3(hl);
         col = mix(col_s, cornea, on_cornea);
         if (on_cornea > 0.5) id = pupil > 0.5 ? 0 : (r < R_IRIS ? 2 : 1);
@@ -108,8 +106,9 @@ void main() {
         // wet sclera: weak reflection
         vec3 R = reflect(-V, Nw);
         float cosv = max(dot(Nw, V), 0.0);
-        float F = 0.02 + 0.5 * pow(1.0 - cosv, 5.0);
-        col += F * env(R) * 0.6 + pow(max(dot(R, u_key_dir), 0.0), 300.0) * 1.5;
+        float f1 = 1.0 - cosv, f2 = f1 * f1;
+        float F = 0.02 + 0.5 * f2 * f2 * f1;
+        col += F * env(R) * 0.6 + smoothstep(0.990, 0.998, dot(R, u_key_dir)) * 1.2;
     }
     col *= shade;
     if (u_ids == 1) {

@@ -6,7 +6,6 @@
 #include "common.glsl"
 #include "lids.glsl"
 
-uniform sampler2D u_skin;     // R pores, G blotches (tileable)
 uniform int u_pass;
 
 in vec3 v_world;
@@ -51,8 +50,7 @@ void main() {
     if (u_pass == 0 && a < 1.0) discard;
     if (u_pass == 1 && (a >= 1.0 || a <= 0.0)) discard;
 
-    vec2 t = texture(u_skin, v_world.xy / 6.0).rg - 0.5;
-    vec3 col = v_colour * (1.0 + 0.14 * t.r + 0.10 * t.g);
+    vec3 col = v_colour;
     // the margin: moist pink rim, then the dark lash line (upper lid strong, lower faint)
     float beyond = max(-inside, 0.0);                          // deg outside the opening
     float fis = smoothstep(1.0, 0.75, abs(uu));

@@ -20,7 +20,6 @@ import math
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
-from scipy import ndimage
 
 #: eyeball radius (mm)
 R_EYE = 12.0
@@ -82,17 +81,14 @@ def skin_height(x: NDArray[np.float64], y: NDArray[np.float64],
         a = np.where(s > 0, 12.5, 24.0 if binocular else 16.0)
         z = z - 10.0 * np.exp(-((s / a) ** 2 + ((y + 0.3) / 8.5) ** 2))
     for cx in centres_x:
-        d2 = (x - cx) ** 2 + y ** 2
-        shell = np.where(d2 < R_LID ** 2, np.sqrt(np.clip(R_LID ** 2 - d2, 0, None)), -60.0)
+        # the lid shell: a sphere over the eyeball (d < R_EYE), continued beyond it
+        # along its tangent cone so that its slope stays finite (no crease aliasing)
+        d = np.sqrt((x - cx) ** 2 + y ** 2)
+        z0 = math.sqrt(R_LID ** 2 - R_EYE ** 2)
+        shell = np.where(d < R_EYE, np.sqrt(np.clip(R_LID ** 2 - d ** 2, 0, None)),
+                         z0 - (R_EYE / z0) * (d - R_EYE))
         z = _smax(shell, z, 4.0)
     return z
-
-
-def _axis(segments: list[tuple[float, float, float]]) -> NDArray[np.float64]:
-    """Grid coordinates from ``(start, stop, step)`` pieces (dense near the eyes)."""
-    parts = [np.arange(a, b, st) for a, b, st in segments]
-    parts.append(np.array([segments[-1][1]]))
-    return np.unique(np.round(np.concatenate(parts), 6))
 
 
 #: key and fill light directions (toward the light), head frame
@@ -100,16 +96,21 @@ KEY_DIR = np.array([-0.45, 0.55, 0.70]) / np.linalg.norm([-0.45, 0.55, 0.70])
 FILL_DIR = np.array([0.6, -0.1, 0.8]) / np.linalg.norm([0.6, -0.1, 0.8])
 CAMERA_MM = 600.0
 #: skin is "near" an eye (lid shading needed) within this distance of its centre (mm)
-NEAR_EYE_MM = 16.5
+NEAR_EYE_MM = 15.0
 
 
 def _bake_skin(X: NDArray[np.float64], Y: NDArray[np.float64], Z: NDArray[np.float64],
                N: NDArray[np.float64], ao: NDArray[np.float64], centres_x: tuple[float, ...],
                rng: np.random.Generator) -> NDArray[np.float64]:
     """Lit linear-RGB skin colour per vertex (the skin and its lights never move)."""
-    blot = ndimage.gaussian_filter(rng.standard_normal(X.shape), 3.0, mode="nearest")
+    # soft mottling: a few random plane waves (resolution-free, smooth)
+    blot = np.zeros_like(X)
+    for _ in range(24):
+        k = rng.uniform(0.15, 1.1)
+        a = rng.uniform(0, 2 * np.pi)
+        blot += np.cos(k * (X * np.cos(a) + Y * np.sin(a)) + rng.uniform(0, 2 * np.pi))
     blot /= blot.std() + 1e-12
-    albedo = np.array([0.74, 0.45, 0.34]) * (1.0 + 0.05 * blot)[..., None]
+    albedo = np.array([0.74, 0.45, 0.34]) * (1.0 + 0.045 * blot)[..., None]
     d = np.min([np.hypot(X - cx, Y) for cx in centres_x], axis=0)
     socket = np.exp(-(d / 17.0) ** 2)
     albedo = albedo * (1 - 0.4 * socket[..., None]) + 0.4 * socket[..., None] * np.array([0.58, 0.32, 0.27])
@@ -123,8 +124,34 @@ def _bake_skin(X: NDArray[np.float64], Y: NDArray[np.float64], Z: NDArray[np.flo
     V /= np.linalg.norm(V, axis=-1, keepdims=True)
     H = V + KEY_DIR
     H /= np.linalg.norm(H, axis=-1, keepdims=True)
-    spec = np.clip(np.sum(N * H, axis=-1), 0, None) ** 28 * 0.12
+    spec = np.clip(np.sum(N * H, axis=-1), 0, None) ** 10 * 0.07   # broad: vertices sample it
     return (albedo * (0.22 + diff) + spec[..., None]) * ao[..., None]
+
+
+def _grid_points(x0: float, x1: float, y0: float, y1: float, step: float) -> NDArray[np.float64]:
+    xs = np.arange(x0, x1 + 1e-9, step)
+    ys = np.arange(y0, y1 + 1e-9, step)
+    return np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+
+
+def skin_points(eyes: int = 2) -> NDArray[np.float64]:
+    """Mesh vertices ``(N, 2)`` (x, y mm): 1.4 mm near the eyes, 2.5 mm around, 5 mm far."""
+    from .rig import eye_centres_m
+    centres = [(float(c[0]) * 1000.0, 0.0) for c in eye_centres_m(eyes)]
+    half_x = 115.0 if eyes == 2 else 80.0
+    far = _grid_points(-half_x, half_x, -80.0, 80.0, 5.0)
+    mid = np.concatenate([_grid_points(cx - 32, cx + 32, -32, 32, 2.5) for cx, _ in centres])
+    fine = np.concatenate([_grid_points(cx - 20, cx + 20, -20, 20, 1.4) + [0.35, 0.2]
+                           for cx, _ in centres])
+
+    def dist(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.min([np.hypot(p[:, 0] - cx, p[:, 1] - cy) for cx, cy in centres], axis=0)
+    pts = [far[dist(far) > 32.0], mid[(dist(mid) > 20.0) & (dist(mid) <= 31.0)],
+           fine[dist(fine) <= 19.5]]
+    if eyes == 2:                       # the nose bridge between the eyes
+        bridge = _grid_points(-9.0, 9.0, -40.0, 40.0, 2.0)
+        pts.append(bridge[dist(bridge) > 21.0])
+    return np.unique(np.round(np.concatenate(pts), 4), axis=0)
 
 
 @functools.lru_cache(maxsize=4)
@@ -132,39 +159,36 @@ def skin_arrays(eyes: int = 2) -> tuple[NDArray[np.float32], NDArray[np.int32], 
     """Skin vertices ``(N, 6)`` float32 (x, y, z mm; lit linear r, g, b) and two
     triangle lists ``(M, 3)`` int32: far from the eyes, and near them (lids).
 
-    A grid dense around the eyes; normals from the height field's gradient; a
-    cheap ambient-occlusion term from how far each point lies below its
-    blurred surroundings (creases and sockets are darker); lighting baked.
+    Adaptive (Delaunay) triangulation, fine only where the lids are, since
+    software GL pays per triangle; normals and a cheap ambient-occlusion term
+    (how far a point lies below its surroundings: creases and sockets are
+    darker) from the analytic height field; lighting baked (the skin, the
+    camera and the lights never move).
     """
+    from scipy.spatial import Delaunay
     from .rig import eye_centres_m
     centres_x = tuple(float(c[0]) * 1000.0 for c in eye_centres_m(eyes))
-    # fine (1.5 mm) where the lids are, coarse (5 mm) elsewhere: software GL pays per triangle
-    if eyes == 2:
-        xs = _axis([(-110, -48, 5.0), (-48, -15, 1.5), (-15, 15, 2.5), (15, 48, 1.5),
-                    (48, 110, 5.0)])
-    else:
-        xs = _axis([(-80, -17, 5.0), (-17, 17, 1.5), (17, 80, 5.0)])
-    ys = _axis([(-80, -17, 5.0), (-17, 17, 1.5), (17, 80, 5.0)])
-    X, Y = np.meshgrid(xs, ys)
+    P = skin_points(eyes)
+    X, Y = P[:, 0], P[:, 1]
     Z = skin_height(X, Y, centres_x)
-    dzdy, dzdx = np.gradient(Z, ys, xs)
+    e = 0.05
+    dzdx = (skin_height(X + e, Y, centres_x) - skin_height(X - e, Y, centres_x)) / (2 * e)
+    dzdy = (skin_height(X, Y + e, centres_x) - skin_height(X, Y - e, centres_x)) / (2 * e)
     N = np.stack([-dzdx, -dzdy, np.ones_like(Z)], axis=-1)
     N /= np.linalg.norm(N, axis=-1, keepdims=True)
-    blur = ndimage.gaussian_filter(Z, 5.0, mode="nearest")
-    ao = np.clip(1.0 - 0.07 * np.clip(blur - Z, 0, None), 0.35, 1.0)
+    around = []
+    for rad in (2.5, 5.0):
+        for ang in np.linspace(0, 2 * np.pi, 12, endpoint=False):
+            around.append(skin_height(X + rad * np.cos(ang), Y + rad * np.sin(ang), centres_x))
+    ao = np.clip(1.0 - 0.09 * np.clip(np.mean(around, axis=0) - Z, 0, None), 0.35, 1.0)
     col = _bake_skin(X, Y, Z, N, ao, centres_x, np.random.default_rng(7))
-    verts = np.concatenate([X[..., None], Y[..., None], Z[..., None], col],
-                           axis=-1).reshape(-1, 6).astype(np.float32)
-    ny, nx = X.shape
-    i = np.arange(ny - 1)[:, None] * nx + np.arange(nx - 1)[None, :]
-    a, b, c, d = i, i + 1, i + nx, i + nx + 1
-    tris = np.concatenate([np.stack([a, b, d], -1).reshape(-1, 3),
-                           np.stack([a, d, c], -1).reshape(-1, 3)]).astype(np.int32)
-    cen = verts[tris, :2].mean(axis=1)
+    verts = np.concatenate([P, Z[:, None], col], axis=-1).astype(np.float32)
+    tris = Delaunay(P).simplices.astype(np.int32)
+    cen = P[tris].mean(axis=1)
     near = np.zeros(len(tris), bool)
     for cx in centres_x:
         near |= np.hypot(cen[:, 0] - cx, cen[:, 1]) < NEAR_EYE_MM
-    return verts, tris[~near], tris[near]
+    return verts, np.ascontiguousarray(tris[~near]), np.ascontiguousarray(tris[near])
 
 
 def skin_mesh(eyes: int = 2) -> trimesh.Trimesh:

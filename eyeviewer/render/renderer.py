@@ -118,12 +118,8 @@ class EyeRenderer:
         self._dot_vbo = self._keep(ctx.buffer(quad.tobytes()))
         self._dot_vao = self._keep(ctx.vertex_array(
             self.programs["dot"], [(self._dot_vbo, "2f", "in_corner")]))
-        self._tex_iris = self._texture(textures.iris_texture(), mipmaps=True, repeat_y=False)
-        self._tex_sclera = self._texture(textures.sclera_texture(), mipmaps=True, repeat_y=False)
-        self._tex_skin = self._texture(textures.skin_texture(), mipmaps=False, repeat_y=True)
-        self._blit_vao = self._keep(ctx.vertex_array(
-            self.programs["blit"], [(self._dot_vbo, "2f", "in_corner")]))
-        self._bg: dict[str, Any] = {}     # cached static background for one viewport size
+        self._tex_iris = self._texture(textures.iris_texture(), mipmaps=False, repeat_y=False)
+        self._tex_sclera = self._texture(textures.sclera_texture(), mipmaps=False, repeat_y=False)
         self._centres_mm = rig.eye_centres_m(self.eyes) * 1000.0
         common = {"u_cam": (0.0, 0.0, CAMERA_MM), "u_key_dir": _unit(KEY_DIR),
                   "u_fill_dir": _unit(FILL_DIR), "u_ids": 0,
@@ -133,9 +129,6 @@ class EyeRenderer:
         for prog in (self.programs["eye"], self.programs["skin"], self.programs["skin_far"]):
             self._set(prog, common)
         self._set(self.programs["eye"], {"u_iris": 0, "u_sclera": 1})
-        self._set(self.programs["skin"], {"u_skin": 2})
-        self._set(self.programs["skin_far"], {"u_skin": 2})
-        self._set(self.programs["blit"], {"u_image": 3})
 
     @staticmethod
     def _set(prog: Any, values: dict[str, Any]) -> None:
@@ -209,23 +202,10 @@ class EyeRenderer:
 
         self._tex_iris.use(0)
         self._tex_sclera.use(1)
-        self._tex_skin.use(2)
-        # the skin away from the eyes never changes: drawn once per viewport
-        # size into a cached texture, copied in each frame
         far_vao, near_vao = self._skin_vaos
         skin = self.programs["skin"]
-        if ids:
-            self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": 1})
-            far_vao.render()
-        else:
-            bg = self._background(vp[2], vp[3], mvp)
-            target.use()
-            ctx.viewport = vp
-            bg.use(3)
-            ctx.disable(ctx.DEPTH_TEST)
-            self._set(self.programs["blit"], {"u_origin": (vp[0], vp[1])})
-            self._blit_vao.render(ctx.TRIANGLE_STRIP)
-            ctx.enable(ctx.DEPTH_TEST)
+        self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
+        far_vao.render()
         # opaque skin around the eyes first: its depth culls the hidden parts
         # of the eyeballs before they are shaded
         self._set(skin, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids), "u_pass": 0})
@@ -263,28 +243,6 @@ class EyeRenderer:
         ctx.depth_func = "<"
         ctx.disable(ctx.DEPTH_TEST)
         ctx.scissor = None
-
-    def _background(self, w: int, h: int, mvp: tuple[float, ...]) -> Any:
-        """The static background texture for a ``w x h`` viewport (made once per size)."""
-        if self._bg.get("size") != (w, h):
-            for key in ("fbo", "depth", "tex"):
-                if key in self._bg:
-                    obj = self._bg.pop(key)
-                    self._res.remove(obj)
-                    release_framebuffer(obj) if key == "fbo" else obj.release()
-            ctx = self.ctx
-            tex = self._keep(ctx.texture((w, h), 4))
-            depth = self._keep(ctx.depth_renderbuffer((w, h)))
-            fbo = self._keep(ctx.framebuffer([tex], depth))
-            fbo.use()
-            ctx.viewport = (0, 0, w, h)
-            ctx.scissor = None
-            fbo.clear(*CLEAR_RGB, 1.0, depth=1.0)
-            ctx.enable(ctx.DEPTH_TEST)
-            self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": 0})
-            self._skin_vaos[0].render()
-            self._bg = {"size": (w, h), "fbo": fbo, "depth": depth, "tex": tex}
-        return self._bg["tex"]
 
     # ------------------------------------------------------- look point <-> px
     def _scale(self, viewport: Viewport) -> float:

@@ -24,7 +24,6 @@ PROGRAMS: dict[str, tuple[str, str]] = {
     "skin": ("skin.vert", "skin.frag"),
     "skin_far": ("skin.vert", "skin_far.frag"),
     "dot": ("dot.vert", "dot.frag"),
-    "blit": ("blit.vert", "blit.frag"),
 }
 
 

@@ -135,13 +135,3 @@ def sclera_texture(width: int = 512, height: int = 256) -> NDArray[np.uint8]:
     rgb[..., 2] = 0.12
     out = np.concatenate([rgb, a[..., None]], axis=-1)
     return (np.clip(out, 0, 1) * 255 + 0.5).astype(np.uint8)
-
-
-@functools.lru_cache(maxsize=4)
-def skin_texture(size: int = 256) -> NDArray[np.uint8]:
-    """Tileable skin micro-detail ``(size, size, 2)`` uint8: R pores, G soft blotches."""
-    rng = np.random.default_rng(_SEED + 2)
-    pores = _norm(ndimage.gaussian_filter(rng.standard_normal((size, size)), 1.2, mode="wrap"))
-    blot = _norm(ndimage.gaussian_filter(rng.standard_normal((size, size)), 14.0, mode="wrap"))
-    out = np.stack([pores, blot], axis=-1) * 40 + 128
-    return np.clip(out, 0, 255).astype(np.uint8)

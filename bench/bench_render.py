@@ -1,0 +1,89 @@
+"""Renderer and export benchmark (software GL: Mesa llvmpipe through EGL).
+
+Measured side by side in one run:
+
+1. off-screen render + readback at 1280x720 (frames/s; median of repeated runs),
+   target >= 60 frames/s;
+2. the whole export pipeline (simulate, render, read back, encode H.264 in the
+   writer thread) against encoding the same, pre-rendered frames alone,
+   target: export time <= 1.3x the encode-only time.
+
+Usage: ``python bench/bench_render.py [--size 1280x720] [--frames 60] [--repeat 5]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from eyeviewer.io import video  # noqa: E402
+from eyeviewer.render import OffscreenRenderer  # noqa: E402
+from eyeviewer.sim import Params, Simulator  # noqa: E402
+
+
+def states(n: int, fps: int, seed: int = 0) -> list:
+    sim = Simulator(Params(), seed=seed)
+    return list(video.iter_states(sim, n, fps))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", default="1280x720")
+    ap.add_argument("--frames", type=int, default=60)
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--fps", type=int, default=30)
+    a = ap.parse_args()
+    w, h = (int(v) for v in a.size.split("x"))
+    seq = states(a.frames, a.fps)
+
+    with OffscreenRenderer((w, h)) as r:
+        print(f"GL renderer: {r.ctx.info['GL_RENDERER']}; {os.cpu_count()} CPUs; "
+              f"load average {os.getloadavg()[0]:.2f}")
+        for s in seq[:5]:                      # warm-up: shader variants, caches
+            r.render(s)
+        runs = []
+        for _ in range(a.repeat):
+            t0 = time.perf_counter()
+            for s in seq:
+                r.render(s)
+            runs.append((time.perf_counter() - t0) / len(seq))
+        fps = 1.0 / statistics.median(runs)
+        print(f"render + readback {w}x{h}: {fps:6.1f} frames/s (median of {a.repeat} runs of "
+              f"{len(seq)} frames; best {1 / min(runs):.1f}, worst {1 / max(runs):.1f}); "
+              f"target >= 60: {'OK' if fps >= 60 else 'MISSED'}")
+        frames = [r.render(s) for s in seq]
+
+    enc, exp = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(max(1, a.repeat // 2 + 1)):
+            out = Path(tmp) / f"enc{k}.mp4"
+            t0 = time.perf_counter()
+            video.export_frames(iter(frames), out, "mp4", (w, h), a.fps, len(frames))
+            enc.append(time.perf_counter() - t0)
+
+            out = Path(tmp) / f"exp{k}.mp4"
+            t0 = time.perf_counter()
+            sim = Simulator(Params(), seed=0)
+            with OffscreenRenderer((w, h)) as r:
+                gen = (r.render(s) for s in video.iter_states(sim, len(frames), a.fps))
+                video.export_frames(gen, out, "mp4", (w, h), a.fps, len(frames))
+            exp.append(time.perf_counter() - t0)
+    e, x = statistics.median(enc), statistics.median(exp)
+    print(f"encode only ({len(frames)} frames, libx264 {video.H264_OPTIONS}): {e:6.2f} s "
+          f"({len(frames) / e:5.1f} frames/s)")
+    print(f"whole export (simulate + render + encode, overlapped):          {x:6.2f} s "
+          f"({len(frames) / x:5.1f} frames/s)")
+    print(f"export / encode-only = {x / e:4.2f}x; target <= 1.3x: "
+          f"{'OK' if x / e <= 1.3 else 'MISSED'}  (includes context and renderer set-up)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
