@@ -44,7 +44,7 @@ void main() {
     float uc = s > 0.0 ? s / W_LAT : s / W_MED;
     float shade = mix(0.38, 1.0, smoothstep(0.0, 11.0, m.x - phi))
                 * mix(0.7, 1.0, smoothstep(0.0, 5.0, phi - m.y))
-                * mix(1.0, 0.55, smoothstep(0.55, 1.0, abs(uc)));
+                * mix(1.0, 0.45, smoothstep(0.45, 1.0, abs(uc)));
 
     float rs = length(p.xy);
     float limbus_w = fwidth(rs) + 0.18;
@@ -55,7 +55,7 @@ void main() {
     vec3 Ns = normalize(p);
     float vsc = clamp((0.877 - Ns.z) * 1.14, 0.0, 1.0);              // limbus (0) .. 90 deg back (1)
     vec4 vein = polar(u_sclera, p.xy, vsc);
-    vec3 sclera = vec3(0.80, 0.76, 0.72);
+    vec3 sclera = vec3(0.74, 0.70, 0.66);
     sclera = mix(sclera, vec3(0.80, 0.60, 0.55), 0.35 * smoothstep(0.2, 0.9, vsc));  // pinker off-axis
     sclera = mix(sclera, vein.rgb, vein.a * 0.55);
     float nearlimb = smoothstep(R_LIMBUS + 1.2, R_LIMBUS, rs) * step(0.0, p.z);

@@ -56,9 +56,11 @@ void main() {
     float fis = smoothstep(1.0, 0.75, abs(uu));
     float rim = clamp(1.0 - beyond / 1.6, 0.0, 1.0) * fis * step(0.02, lid.x);
     col = mix(col, vec3(0.42, 0.17, 0.15), 0.6 * rim);
-    float lashline = upper ? clamp(1.0 - (beyond - 0.3) / 2.6, 0.0, 1.0)
-                           : 0.3 * clamp(1.0 - (beyond - 0.2) / 1.4, 0.0, 1.0);
-    col = mix(col, vec3(0.02, 0.015, 0.015), 0.85 * lashline * fis * step(0.02, lid.x));
+    // (measured from each margin, so a closed lid keeps its lash line along the seam)
+    float above_up = phi - m.x, below_lo = m.y - phi;
+    float lashline = above_up >= 0.0 ? clamp(1.0 - (above_up - 0.3) / 2.6, 0.0, 1.0)
+                   : (below_lo >= 0.0 ? 0.3 * clamp(1.0 - (below_lo - 0.2) / 1.4, 0.0, 1.0) : 0.0);
+    col = mix(col, vec3(0.02, 0.015, 0.015), 0.85 * lashline * fis);
     col = mix(col, vec3(0.015, 0.01, 0.01), strand);
     f_color = vec4(to_srgb(col), a);
 }

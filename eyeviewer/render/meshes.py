@@ -73,7 +73,7 @@ def skin_height(x: NDArray[np.float64], y: NDArray[np.float64],
             + 2.2 * np.exp(-((y - 17.0) / 6.5) ** 2) * np.exp(-(x / 60.0) ** 2)
             - 1.2 * np.exp(-((y + 20.0) / 8.0) ** 2))
     if binocular:
-        bridge = 6.0 * np.exp(-(x / (6.0 + 0.12 * np.clip(-y, 0, None))) ** 2)
+        bridge = 4.5 * np.exp(-(x / (9.0 + 0.12 * np.clip(-y, 0, None))) ** 2)
         face = face + bridge * (1.0 / (1.0 + np.exp((y - 18.0) / 4.0)))
     z = face
     for cx in centres_x:
@@ -99,6 +99,30 @@ CAMERA_MM = 600.0
 NEAR_EYE_MM = 15.0
 
 
+def _eyebrows(X: NDArray[np.float64], Y: NDArray[np.float64], centres_x: tuple[float, ...],
+              albedo: NDArray[np.float64], rng: np.random.Generator) -> NDArray[np.float64]:
+    """Darken the albedo where the eyebrows grow (soft, with uneven density)."""
+    hair = np.array([0.10, 0.065, 0.045])
+    dens = np.zeros_like(X)
+    for _ in range(14):
+        k = rng.uniform(0.35, 1.3)
+        a = rng.uniform(-0.5, 0.5)
+        dens += np.cos(k * (X * np.cos(a) + Y * np.sin(a)) + rng.uniform(0, 2 * np.pi))
+    dens = 0.9 + 0.12 * dens / (dens.std() + 1e-12)
+    for cx in centres_x:
+        sgn = 1.0 if (cx >= 0 or len(centres_x) == 1) else -1.0
+        s = (X - cx) * sgn
+        t = np.clip((s + 15.0) / 38.0, 0.0, 1.0)               # 0 medial head .. 1 lateral tail
+        yc = 17.5 + 4.5 * np.sin(np.pi * np.clip(t * 1.2, 0, 1)) - 2.0 * t ** 2
+        half = 4.6 * (1.0 - 0.55 * t)
+        across = np.clip(1.0 - np.abs(Y - yc) / half, 0.0, 1.0)
+        along = np.clip((s + 15.0) / 4.0, 0, 1) * np.clip((23.0 - s) / 5.0, 0, 1)
+        m = np.clip(across * 1.8, 0, 1) ** 1.2 * along * (0.8 - 0.25 * t)
+        m = np.clip(m * dens, 0, 1)[..., None]
+        albedo = albedo * (1 - m) + hair * m
+    return albedo
+
+
 def _bake_skin(X: NDArray[np.float64], Y: NDArray[np.float64], Z: NDArray[np.float64],
                N: NDArray[np.float64], ao: NDArray[np.float64], centres_x: tuple[float, ...],
                rng: np.random.Generator) -> NDArray[np.float64]:
@@ -114,6 +138,7 @@ def _bake_skin(X: NDArray[np.float64], Y: NDArray[np.float64], Z: NDArray[np.flo
     d = np.min([np.hypot(X - cx, Y) for cx in centres_x], axis=0)
     socket = np.exp(-(d / 17.0) ** 2)
     albedo = albedo * (1 - 0.4 * socket[..., None]) + 0.4 * socket[..., None] * np.array([0.58, 0.32, 0.27])
+    albedo = _eyebrows(X, Y, centres_x, albedo, rng)
     ndl = N @ KEY_DIR
     wrap = np.clip((ndl + 0.45) / 1.45, 0, None)
     sss = np.array([1.0, 0.55, 0.45])
@@ -148,6 +173,11 @@ def skin_points(eyes: int = 2) -> NDArray[np.float64]:
         return np.min([np.hypot(p[:, 0] - cx, p[:, 1] - cy) for cx, cy in centres], axis=0)
     pts = [far[dist(far) > 32.0], mid[(dist(mid) > 20.0) & (dist(mid) <= 31.0)],
            fine[dist(fine) <= 19.5]]
+    for cx, _ in centres:               # the eyebrows (s: lateral offset)
+        sgn = 1.0 if (cx >= 0 or eyes == 1) else -1.0
+        brow = _grid_points(-18.0, 27.0, 12.0, 31.0, 1.6)
+        brow[:, 0] = cx + sgn * brow[:, 0]
+        pts.append(brow[dist(brow) > 20.0])
     if eyes == 2:                       # the nose bridge between the eyes
         bridge = _grid_points(-9.0, 9.0, -40.0, 40.0, 2.0)
         pts.append(bridge[dist(bridge) > 21.0])
