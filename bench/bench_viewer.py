@@ -29,6 +29,8 @@ def main() -> int:
     ap.add_argument("--no-panels", action="store_true", help="F1: panels and plots hidden")
     ap.add_argument("--vsync", action="store_true", help="swap interval 1 (default 0: unthrottled)")
     ap.add_argument("--source", default="random")
+    ap.add_argument("--scale", type=float, default=None,
+                    help="eyes' internal resolution (default 1: straight into the window)")
     args = ap.parse_args()
 
     from eyeviewer.app.viewer import display_problem
@@ -47,6 +49,8 @@ def main() -> int:
     app = st.make_app_state(Params(), make_source(args.source), seed=0,
                             compare=args.compare, clock=st.WallClock())
     app.show_panels = not args.no_panels
+    if args.scale is not None:
+        app.render_scale = args.scale
     gui = open_window(app, (w, h), vsync=args.vsync)
     try:
         for _ in range(args.warmup):
@@ -63,6 +67,7 @@ def main() -> int:
         wall = time.perf_counter() - t0
         info = gui.ctx.info
         sim_s = app.t_ns / 1e9
+        scale = app.render_scale
     finally:
         close_window(gui)
         glfw.terminate()
@@ -75,7 +80,11 @@ def main() -> int:
     print(f"frame time median: {med:.2f} ms ({1000 / med:.1f} fps)  p95: {p95:.2f} ms")
     print("stage medians (ms): " + "  ".join(
         f"{k} {statistics.median(gui.stage_ms[k]):.2f}" for k in STAGES))
-    print(f"simulated time at end: {sim_s:.3f} s")
+    print(f"simulated time at end: {sim_s:.3f} s  eye render scale: {scale:.2f}")
+    try:
+        print(f"load average (1 min) at end: {os.getloadavg()[0]:.2f}")
+    except OSError:
+        pass
     return 0
 
 

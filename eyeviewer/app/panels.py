@@ -196,13 +196,8 @@ def compare_panel(app: AppState) -> None:
 def display_panel(app: AppState) -> None:
     if not imgui.collapsing_header("Display"):
         return
-    _, app.auto_scale = imgui.checkbox(f"auto quality (hold {app.target_fps:g} fps)",
-                                       app.auto_scale)
-    changed, v = imgui.slider_float("eye resolution", app.render_scale,
-                                    app.min_render_scale, 1.0, "%.2f")
-    if changed:
-        app.render_scale = v
-        app.auto_scale = False
+    _, app.render_scale = imgui.slider_float("eye resolution", app.render_scale,
+                                             app.min_render_scale, 1.0, "%.2f")
     imgui.text_disabled("F1 panels, space pause, R reset, S screenshot")
 
 
@@ -247,7 +242,7 @@ def _psd_plot(app: AppState, height: float) -> None:
         implot.setup_axis_scale(implot.ImAxis_.y1, implot.Scale_.log10)
         implot.setup_legend(implot.Location_.north_east)
         if psd is not None:
-            implot.plot_line("PSD", psd.f_hz, psd.p,
+            implot.plot_line("PSD", psd.f_plot, psd.p_plot,
                              implot.Spec(line_color=_COLORS["clean eye"]))
             if psd.slope is not None and psd.fit_band_hz is not None:
                 f = np.array(psd.fit_band_hz)
@@ -273,7 +268,8 @@ def plots_window(app: AppState, rect: tuple[int, int, int, int]) -> None:
                f"(target {-side.params.jitter.alpha:+.2f})")
     avail = imgui.get_content_region_avail()
     h = avail.y
-    w = side.history.window(app.plot_window_s)
+    # about one point per pixel column: more only costs (software) rasterisation
+    w = side.history.window(app.plot_window_s, max_points=max(100, int(avail.x / 3)))
     if imgui.begin_table("plots", 3, imgui.TableFlags_.sizing_stretch_same):
         imgui.table_next_column()
         _time_plot("x", w, "x", app.plot_window_s, h - 4, True)

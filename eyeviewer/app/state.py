@@ -127,6 +127,19 @@ class Psd:
     slope: float | None            # fitted log-log slope (compare with -alpha)
     fit_band_hz: tuple[float, float] | None
     intercept: float = 0.0         # log10 P at log10 f = 0 of the fitted line
+    f_plot: NDArray[np.float64] | None = None   # log-binned for drawing (<= 120 points)
+    p_plot: NDArray[np.float64] | None = None
+
+
+def log_bins(f: NDArray, p: NDArray, n: int = 120) -> tuple[NDArray, NDArray]:
+    """Geometric-mean frequency and mean power in ``n`` log-spaced bins (empty bins dropped)."""
+    edges = np.geomspace(f[0], f[-1] * 1.0001, n + 1)
+    idx = np.clip(np.searchsorted(edges, f, side="right") - 1, 0, n - 1)
+    cnt = np.bincount(idx, minlength=n)
+    keep = cnt > 0
+    lf = np.bincount(idx, weights=np.log(f), minlength=n)[keep] / cnt[keep]
+    pm = np.bincount(idx, weights=p, minlength=n)[keep] / cnt[keep]
+    return np.exp(lf), pm
 
 
 def jitter_probe_params(p: Params) -> Params:
@@ -171,7 +184,8 @@ def compute_psd(x: NDArray, y: NDArray, fs_hz: float, p: Params,
             by = np.array([lp[idx == i].mean() for i in np.unique(idx)])
             if bx.size >= 3:
                 slope, icpt = (float(v) for v in np.polyfit(bx, by, 1))
-    return Psd(f, pp, slope, band, icpt)
+    fb, pb = log_bins(f, pp)
+    return Psd(f, pp, slope, band, icpt, fb, pb)
 
 
 # ----------------------------------------------------------------------- sides
@@ -279,10 +293,7 @@ class AppState:
     screenshot_requests: list[str] = field(default_factory=list)
     quit: bool = False
     render_scale: float = 1.0         # eyes' internal resolution / window resolution
-    auto_scale: bool = True           # adapt render_scale to hold target_fps
-    min_render_scale: float = 0.3
-    target_fps: float = 60.0
-    frames_since_adapt: int = 0
+    min_render_scale: float = 0.25
     ui_rects: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
     blind_rng: np.random.Generator = field(default_factory=np.random.default_rng)
     t_ns: int = 0                     # simulated time of the last tick (int ns)

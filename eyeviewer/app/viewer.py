@@ -60,14 +60,15 @@ def run_view(args: argparse.Namespace, params: Params, source: LookPointSource) 
     clock = st.FixedClock() if frames else st.WallClock()
     app = st.make_app_state(params, source, seed=getattr(args, "seed", 0) or 0,
                             compare=bool(getattr(args, "compare", False)), clock=clock)
-    if frames:          # scripted runs: full resolution, reproducible pictures
-        app.auto_scale = False
     try:
         gui = open_window(app, tuple(getattr(args, "size", None) or (1280, 720)))
     except WindowError as e:
         glfw.terminate()
         print(HEADLESS.format(why=str(e)), file=sys.stderr)
         return 2
+    if frames:          # scripted runs take no pointer input (the X pointer may be anywhere)
+        glfw.set_cursor_pos_callback(gui.window, lambda *_: None)
+        glfw.set_mouse_button_callback(gui.window, lambda *_: None)
     try:
         run_loop(gui, app, frames - 1 if frames else None)
         if shot:

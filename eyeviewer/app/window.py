@@ -62,8 +62,10 @@ class EyeTarget:
     """An off-screen framebuffer for the eye views at ``scale`` x their window
     size, shown by drawing one linearly filtered quad over the eye area.
 
-    Used when the eyes are drawn below full resolution (a slow GL, such as Mesa
-    llvmpipe); at scale 1 the renderer draws straight into the window instead.
+    Used only when the user lowers the eyes' resolution (Display panel), for a GL
+    whose fragment cost dominates (large windows on a software rasteriser); at
+    scale 1 the renderer draws straight into the window.  On Mesa llvmpipe at
+    1280x720 it does not pay: the extra pass costs more than the pixels saved.
     Its GL objects are made once per size and released in :meth:`release`.
     """
 
@@ -344,28 +346,11 @@ def draw_eyes(gui: Gui, app: AppState, lay: panels.Layout, fb_h: int) -> None:
     gui.target.show((0, 0, w, h), (x0, y0, x1 - x0, y1 - y0))
 
 
-def adapt_render_scale(app: AppState, frame_ms: float) -> None:
-    """Auto quality: lower the eyes' internal resolution while frames take longer
-    than the target, raise it again when there is room (never above 1)."""
-    if not app.auto_scale:
-        return
-    target = 1000.0 / app.target_fps
-    if frame_ms > 1.08 * target and app.render_scale > app.min_render_scale:
-        app.render_scale = max(app.min_render_scale,
-                               app.render_scale * max(0.75, (target / frame_ms) ** 0.5))
-    elif frame_ms < 0.7 * target and app.render_scale < 1.0:
-        app.render_scale = min(1.0, app.render_scale * 1.08)
-
-
 def draw_frame(gui: Gui, app: AppState) -> None:
     """One frame: advance the model, draw the eyes, the panels, save screenshots."""
     now = time.perf_counter_ns()
     if gui.last_frame_ns:
         app.frame_ms.append((now - gui.last_frame_ns) / 1e6)
-        app.frames_since_adapt += 1
-        if app.frames_since_adapt >= 20:
-            app.frames_since_adapt = 0
-            adapt_render_scale(app, float(np.median(list(app.frame_ms)[-20:])))
     dt = (now - gui.last_frame_ns) / 1e9 if gui.last_frame_ns else 1 / 60
     gui.last_frame_ns = now
     marks = [now]

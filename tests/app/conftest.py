@@ -85,7 +85,6 @@ def viewer(display):
     def make(params=None, source=None, compare=False, size=(960, 600)):
         app = st.make_app_state(params or Params(), source or InteractiveSource(), seed=1,
                                 compare=compare, clock=st.FixedClock())
-        app.auto_scale = False
         gui = open_window(app, size, vsync=False)
         made.append(gui)
         return gui, app
