@@ -142,7 +142,7 @@ def source_panel(app: AppState) -> None:
         _, app.script_path = imgui.input_text("script CSV", app.script_path)
         if imgui.button("use script"):
             st.set_source(app, "script")
-    imgui.text_disabled("drag or click in the eye view to set the look point")
+    imgui.text_disabled("drag or click in the eye view: new look point")
 
 
 def run_panel(app: AppState) -> None:

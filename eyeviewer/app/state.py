@@ -203,7 +203,9 @@ class Side:
     sim: Simulator
     probe: Simulator
     history: History = field(default_factory=History)
-    jitter: deque = field(default_factory=lambda: deque(maxlen=64))
+    jitter: deque = field(default_factory=deque)    # blocks of (x, y) probe samples
+    jitter_keep_s: float = 16.0
+    _jitter_n: int = 0
     state: EyeState | None = None
     psd: Psd | None = None
 
@@ -228,6 +230,7 @@ class Side:
         self.probe.reset(seed)
         self.history.clear()
         self.jitter.clear()
+        self._jitter_n = 0
         self.psd = None
         self.state = self.sim.state()
 
@@ -238,6 +241,10 @@ class Side:
         s = self.probe.pop_samples()
         if len(s):
             self.jitter.append((s["x_clean"].copy(), s["y_clean"].copy()))
+            self._jitter_n += len(s)
+            keep = int(self.jitter_keep_s * self.probe.params.sampling.rate_hz)
+            while self._jitter_n - self.jitter[0][0].size >= keep:
+                self._jitter_n -= self.jitter.popleft()[0].size
 
     def jitter_window(self, seconds: float) -> tuple[NDArray, NDArray]:
         fs = self.probe.params.sampling.rate_hz
@@ -246,9 +253,6 @@ class Side:
             return np.zeros(0), np.zeros(0)
         x = np.concatenate([b[0] for b in self.jitter])[-n:]
         y = np.concatenate([b[1] for b in self.jitter])[-n:]
-        # keep only what the window needs
-        while len(self.jitter) > 2 and sum(b[0].size for b in list(self.jitter)[1:]) >= n:
-            self.jitter.popleft()
         return x, y
 
 
@@ -367,6 +371,7 @@ def tick(app: AppState) -> None:
 
 def update_psd(app: AppState) -> None:
     for s in app.sides:
+        s.jitter_keep_s = app.psd_window_s
         x, y = s.jitter_window(app.psd_window_s)
         s.psd = compute_psd(x, y, s.probe.params.sampling.rate_hz, s.params)
 

@@ -150,3 +150,14 @@ def test_png_encoder_round_trip():
     idat = data[data.index(b"IDAT") + 4:data.index(b"IEND") - 8]
     raw = np.frombuffer(zlib.decompress(idat), np.uint8).reshape(5, 1 + 21)
     np.testing.assert_array_equal(raw[:, 1:].reshape(5, 7, 3), img)
+
+
+def test_jitter_buffer_holds_the_psd_window_and_no_more():
+    app = st.make_app_state(Params(), InteractiveSource(), clock=st.FixedClock())
+    for _ in range(60 * 20):                    # 20 s at 60 frames/s
+        st.tick(app)
+    side = app.sides[0]
+    x, y = side.jitter_window(app.psd_window_s)
+    assert x.size == y.size == int(app.psd_window_s * 1000)
+    assert sum(b[0].size for b in side.jitter) < (app.psd_window_s + 0.1) * 1000
+    assert side.psd is not None and side.psd.slope == pytest.approx(-0.6, abs=0.25)
