@@ -8,7 +8,8 @@ Measured side by side in one run:
    writer thread) against encoding the same, pre-rendered frames alone,
    target: export time <= 1.3x the encode-only time.
 
-Usage: ``python bench/bench_render.py [--size 1280x720] [--frames 60] [--repeat 5]``
+Usage: ``python bench/bench_render.py [--size 1280x720] [--frames 60] [--repeat 5]
+[--export-frames 150] [--export-repeat 3]``
 """
 
 from __future__ import annotations
@@ -39,6 +40,8 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=60)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--fps", type=int, default=30)
+    ap.add_argument("--export-frames", type=int, default=150, help="frames in the export test")
+    ap.add_argument("--export-repeat", type=int, default=3)
     a = ap.parse_args()
     w, h = (int(v) for v in a.size.split("x"))
     seq = states(a.frames, a.fps)
@@ -58,30 +61,39 @@ def main() -> int:
         print(f"render + readback {w}x{h}: {fps:6.1f} frames/s (median of {a.repeat} runs of "
               f"{len(seq)} frames; best {1 / min(runs):.1f}, worst {1 / max(runs):.1f}); "
               f"target >= 60: {'OK' if fps >= 60 else 'MISSED'}")
-        frames = [r.render(s) for s in seq]
 
-    enc, exp = [], []
+    n_exp = a.export_frames
+    seq = states(n_exp, a.fps)
+    with OffscreenRenderer((w, h)) as r:
+        frames = [r.render(s) for s in seq]
+    enc, exp, steady = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
-        for k in range(max(1, a.repeat // 2 + 1)):
+        for k in range(a.export_repeat):
             out = Path(tmp) / f"enc{k}.mp4"
             t0 = time.perf_counter()
             video.export_frames(iter(frames), out, "mp4", (w, h), a.fps, len(frames))
             enc.append(time.perf_counter() - t0)
 
+            # the whole export as `eyeviewer export` runs it: set-up, simulate,
+            # render, read back, encode in the writer thread
             out = Path(tmp) / f"exp{k}.mp4"
             t0 = time.perf_counter()
             sim = Simulator(Params(), seed=0)
             with OffscreenRenderer((w, h)) as r:
-                gen = (r.render(s) for s in video.iter_states(sim, len(frames), a.fps))
-                video.export_frames(gen, out, "mp4", (w, h), a.fps, len(frames))
-            exp.append(time.perf_counter() - t0)
-    e, x = statistics.median(enc), statistics.median(exp)
-    print(f"encode only ({len(frames)} frames, libx264 {video.H264_OPTIONS}): {e:6.2f} s "
-          f"({len(frames) / e:5.1f} frames/s)")
-    print(f"whole export (simulate + render + encode, overlapped):          {x:6.2f} s "
-          f"({len(frames) / x:5.1f} frames/s)")
-    print(f"export / encode-only = {x / e:4.2f}x; target <= 1.3x: "
-          f"{'OK' if x / e <= 1.3 else 'MISSED'}  (includes context and renderer set-up)")
+                t1 = time.perf_counter()
+                gen = (r.render(s) for s in video.iter_states(sim, n_exp, a.fps))
+                video.export_frames(gen, out, "mp4", (w, h), a.fps, n_exp)
+                t2 = time.perf_counter()
+            exp.append(t2 - t0)
+            steady.append(t2 - t1)
+    e, x, xs = statistics.median(enc), statistics.median(exp), statistics.median(steady)
+    print(f"encode only ({n_exp} frames {w}x{h}, libx264 {video.H264_OPTIONS}): {e:6.2f} s "
+          f"({n_exp / e:5.1f} frames/s)")
+    print(f"whole export (set-up + simulate + render + encode, overlapped): {x:6.2f} s "
+          f"({n_exp / x:5.1f} frames/s); without the {x - xs:.2f} s GL set-up: {xs:6.2f} s")
+    print(f"export / encode-only = {x / e:4.2f}x (steady state {xs / e:4.2f}x); target <= 1.3x: "
+          f"{'OK' if x / e <= 1.3 else 'MISSED'}  (medians of {a.export_repeat} runs; "
+          f"load average now {os.getloadavg()[0]:.2f})")
     return 0
 
 

@@ -80,8 +80,7 @@ void main() {
         float v = clamp((r - u_pupil_r) / (R_IRIS - u_pupil_r), 0.0, 1.0);  // radial deformation
         vec3 iris = from_srgb(polar(u_iris, q, v).rgb);
         // iris lit by the key through the cornea, its fibres slightly raised
-        vec3 Lr = refract(-Ls, -Nc, 1.0 / N_CORNEA);
-        float il = 0.35 + 0.75 * clamp(-Lr.z, 0.0, 1.0);
+        float il = 0.35 + 0.75 * clamp(0.35 + 0.65 * Ls.z, 0.0, 1.0);   // key through the cornea
         iris *= il;
         float limb = smoothstep(0.72, 1.0, r / R_IRIS);
         iris *= 1.0 - 0.62 * limb;                                   // limbal ring, inside

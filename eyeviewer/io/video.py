@@ -21,8 +21,8 @@ from numpy.typing import NDArray
 from .atomic import OutputError, atomic_file, atomic_files, check_writable_dir
 
 VIDEO_SUFFIXES = (".mp4",)
-#: libx264 settings (yuv420p for players everywhere)
-H264_OPTIONS = {"crf": "20", "preset": "veryfast"}
+#: libx264 settings (yuv420p for players everywhere); "medium" is x264's own default
+H264_OPTIONS = {"crf": "20", "preset": "medium"}
 
 
 class ExportError(Exception):

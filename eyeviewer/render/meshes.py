@@ -36,8 +36,8 @@ Z_APEX = Z_CORNEA + R_CORNEA
 R_LID = 13.35
 
 
-def eyeball_mesh(sections: int = 48, cornea_rings: int = 8, sclera_rings: int = 16,
-                 back_deg: float = 125.0) -> trimesh.Trimesh:
+def eyeball_mesh(sections: int = 40, cornea_rings: int = 6, sclera_rings: int = 11,
+                 back_deg: float = 110.0) -> trimesh.Trimesh:
     """The front of the eyeball in eye-local mm (``+z`` optical axis): cornea cap +
     sclera sphere up to ``back_deg`` from the axis (the rest is never seen).
 
@@ -219,6 +219,22 @@ def skin_arrays(eyes: int = 2) -> tuple[NDArray[np.float32], NDArray[np.int32], 
     for cx in centres_x:
         near |= np.hypot(cen[:, 0] - cx, cen[:, 1]) < NEAR_EYE_MM
     return verts, np.ascontiguousarray(tris[~near]), np.ascontiguousarray(tris[near])
+
+
+def fissure_triangles(verts: NDArray[np.float32], tris: NDArray[np.int32], eyes: int = 2
+                      ) -> NDArray[np.int32]:
+    """The triangles of ``tris`` that the lid margins, lash lines and lashes can reach.
+
+    (A box around each palpebral fissure, for the blended second skin pass;
+    lid follow up to about 16 deg stays inside it.)
+    """
+    from .rig import eye_centres_m
+    cen = verts[tris, :2].mean(axis=1)
+    keep = np.zeros(len(tris), bool)
+    for c in eye_centres_m(eyes):
+        cx = float(c[0]) * 1000.0
+        keep |= (np.abs(cen[:, 0] - cx) < 13.5) & (cen[:, 1] > -10.0) & (cen[:, 1] < 11.0)
+    return np.ascontiguousarray(tris[keep])
 
 
 def skin_mesh(eyes: int = 2) -> trimesh.Trimesh:

@@ -110,7 +110,9 @@ class EyeRenderer:
         sv, far, near = meshes.skin_arrays(self.eyes)
         self._skin_vbo = self._keep(ctx.buffer(sv.tobytes()))
         self._skin_vaos = []
-        for prog, tris in ((self.programs["skin_far"], far), (self.programs["skin"], near)):
+        edge = meshes.fissure_triangles(sv, near, self.eyes)
+        for prog, tris in ((self.programs["skin_far"], far), (self.programs["skin"], near),
+                           (self.programs["skin"], edge)):
             ibo = self._keep(ctx.buffer(tris.tobytes()))
             self._skin_vaos.append(self._keep(ctx.vertex_array(
                 prog, [(self._skin_vbo, "3f 3f", "in_pos", "in_colour")], ibo, 4)))
@@ -121,6 +123,7 @@ class EyeRenderer:
         self._tex_iris = self._texture(textures.iris_texture(), mipmaps=False, repeat_y=False)
         self._tex_sclera = self._texture(textures.sclera_texture(), mipmaps=False, repeat_y=False)
         self._centres_mm = rig.eye_centres_m(self.eyes) * 1000.0
+        self._far: dict[str, Any] = {}       # cached far skin, one target size
         common = {"u_cam": (0.0, 0.0, CAMERA_MM), "u_key_dir": _unit(KEY_DIR),
                   "u_fill_dir": _unit(FILL_DIR), "u_ids": 0,
                   "u_n_eyes": self.eyes,
@@ -202,10 +205,18 @@ class EyeRenderer:
 
         self._tex_iris.use(0)
         self._tex_sclera.use(1)
-        far_vao, near_vao = self._skin_vaos
+        far_vao, near_vao, edge_vao = self._skin_vaos
         skin = self.programs["skin"]
-        self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
-        far_vao.render()
+        cache = None if ids else self._far_cache(target, vp, mvp)
+        if cache is not None:
+            # the skin away from the eyes never changes: drawn once per size,
+            # then copied in (a plain colour copy; the depth stays cleared)
+            ctx.copy_framebuffer(target, cache)
+            target.use()
+            ctx.viewport = vp
+        else:
+            self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
+            far_vao.render()
         # opaque skin around the eyes first: its depth culls the hidden parts
         # of the eyeballs before they are shaded
         self._set(skin, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids), "u_pass": 0})
@@ -225,7 +236,7 @@ class EyeRenderer:
         ctx.blend_func = ctx.SRC_ALPHA, ctx.ONE_MINUS_SRC_ALPHA
         ctx.depth_func = "<"
         self._set(skin, {"u_pass": 1})
-        near_vao.render()
+        edge_vao.render()
 
         if show_look_point and not ids:
             ctx.disable(ctx.DEPTH_TEST)
@@ -243,6 +254,38 @@ class EyeRenderer:
         ctx.depth_func = "<"
         ctx.disable(ctx.DEPTH_TEST)
         ctx.scissor = None
+
+    def _far_cache(self, target: Any, vp: Viewport, mvp: tuple[float, ...]) -> Any | None:
+        """A framebuffer holding the static far skin for ``target``'s size, or None.
+
+        Only for targets that the viewport covers whole and that are not
+        multisampled (a framebuffer copy can neither offset nor resample);
+        made once per size, released with the renderer.
+        """
+        size = tuple(int(v) for v in target.size)
+        if tuple(vp) != (0, 0, *size) or not target.glo:
+            return None
+        if any(getattr(a, "samples", 0) for a in target.color_attachments):
+            return None
+        if self._far.get("size") != size:
+            for key in ("fbo", "color", "depth"):
+                obj = self._far.pop(key, None)
+                if obj is not None:
+                    self._res.remove(obj)
+                    release_framebuffer(obj) if key == "fbo" else obj.release()
+            ctx = self.ctx
+            color = self._keep(ctx.renderbuffer(size, 4))
+            depth = self._keep(ctx.depth_renderbuffer(size))
+            fbo = self._keep(ctx.framebuffer([color], depth))
+            fbo.use()
+            ctx.viewport = (0, 0, *size)
+            ctx.scissor = None
+            fbo.clear(*CLEAR_RGB, 1.0, depth=1.0)
+            ctx.enable(ctx.DEPTH_TEST)
+            self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": 0})
+            self._skin_vaos[0].render()
+            self._far = {"size": size, "fbo": fbo, "color": color, "depth": depth}
+        return self._far["fbo"]
 
     # ------------------------------------------------------- look point <-> px
     def _scale(self, viewport: Viewport) -> float:
