@@ -30,7 +30,8 @@ def main() -> int:
     ap.add_argument("--vsync", action="store_true", help="swap interval 1 (default 0: unthrottled)")
     ap.add_argument("--source", default="random")
     ap.add_argument("--scale", type=float, default=None,
-                    help="eyes' internal resolution (default 1: straight into the window)")
+                    help="eyes' internal resolution (default: as the viewer, 0.7 on a "
+                         "software GL, else 1)")
     args = ap.parse_args()
 
     from eyeviewer.app.viewer import display_problem
@@ -41,7 +42,8 @@ def main() -> int:
     import glfw
 
     from eyeviewer.app import state as st
-    from eyeviewer.app.window import STAGES, close_window, draw_frame, open_window
+    from eyeviewer.app.window import (STAGES, close_window, default_render_scale, draw_frame,
+                                      open_window)
     from eyeviewer.sim import Params
     from eyeviewer.sim.sources import make_source
 
@@ -49,9 +51,8 @@ def main() -> int:
     app = st.make_app_state(Params(), make_source(args.source), seed=0,
                             compare=args.compare, clock=st.WallClock())
     app.show_panels = not args.no_panels
-    if args.scale is not None:
-        app.render_scale = args.scale
     gui = open_window(app, (w, h), vsync=args.vsync)
+    app.render_scale = default_render_scale(gui) if args.scale is None else args.scale
     try:
         for _ in range(args.warmup):
             glfw.poll_events()

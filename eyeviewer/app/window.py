@@ -31,6 +31,8 @@ from .png import write_png
 from .state import AppState
 
 BACKGROUND = (0.08, 0.08, 0.09)
+#: the eyes' internal resolution for interactive use on a software rasteriser
+SOFTWARE_RENDER_SCALE = 0.7
 STAGES = ("sim", "eyes", "ui", "ui_draw", "swap")
 
 
@@ -316,6 +318,16 @@ def close_window(gui: Gui) -> None:
     imgui.destroy_context(gui.imgui_ctx)
     gui.ctx.release()
     glfw.destroy_window(gui.window)
+
+
+def is_software_gl(ctx: moderngl.Context) -> bool:
+    """Mesa llvmpipe / softpipe / swrast: fragment-bound, worth a lower eye resolution."""
+    name = str(ctx.info.get("GL_RENDERER", "")).lower()
+    return any(k in name for k in ("llvmpipe", "softpipe", "swrast", "software"))
+
+
+def default_render_scale(gui: Gui) -> float:
+    return SOFTWARE_RENDER_SCALE if is_software_gl(gui.ctx) else 1.0
 
 
 # ------------------------------------------------------------------- frame
