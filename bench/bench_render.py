@@ -29,6 +29,32 @@ from eyeviewer.render import OffscreenRenderer  # noqa: E402
 from eyeviewer.sim import Params, Simulator  # noqa: E402
 
 
+def _spin(n: int) -> int:
+    s = 0
+    for i in range(n):
+        s += i
+    return s
+
+
+def parallel_capacity(n: int = 4_000_000) -> float:
+    """How many CPUs this run really gets now (2 = both cores of a free 2-core box).
+
+    Times one pure-Python spin alone and then one per CPU in parallel processes;
+    other work on a shared machine lowers the figure, and every timing below with it.
+    """
+    import multiprocessing as mp
+    k = os.cpu_count() or 1
+    t0 = time.perf_counter()
+    _spin(n)
+    one = time.perf_counter() - t0
+    with mp.Pool(k) as pool:
+        pool.map(_spin, [1000] * k)            # start the workers first
+        t0 = time.perf_counter()
+        pool.map(_spin, [n] * k)
+        par = time.perf_counter() - t0
+    return k * one / par
+
+
 def states(n: int, fps: int, seed: int = 0) -> list:
     sim = Simulator(Params(), seed=seed)
     return list(video.iter_states(sim, n, fps))
@@ -47,8 +73,8 @@ def main() -> int:
     seq = states(a.frames, a.fps)
 
     with OffscreenRenderer((w, h)) as r:
-        print(f"GL renderer: {r.ctx.info['GL_RENDERER']}; {os.cpu_count()} CPUs; "
-              f"load average {os.getloadavg()[0]:.2f}")
+        print(f"GL renderer: {r.ctx.info['GL_RENDERER']}; {os.cpu_count()} CPUs, of which "
+              f"{parallel_capacity():.2f} free now; load average {os.getloadavg()[0]:.2f}")
         for s in seq[:5]:                      # warm-up: shader variants, caches
             r.render(s)
         runs = []
@@ -93,7 +119,7 @@ def main() -> int:
           f"({n_exp / x:5.1f} frames/s); without the {x - xs:.2f} s GL set-up: {xs:6.2f} s")
     print(f"export / encode-only = {x / e:4.2f}x (steady state {xs / e:4.2f}x); target <= 1.3x: "
           f"{'OK' if x / e <= 1.3 else 'MISSED'}  (medians of {a.export_repeat} runs; "
-          f"load average now {os.getloadavg()[0]:.2f})")
+          f"CPUs free now {parallel_capacity():.2f})")
     return 0
 
 

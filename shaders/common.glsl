@@ -3,7 +3,7 @@
 #define R_EYE 12.0
 #define R_CORNEA 7.8
 #define R_LIMBUS 5.8
-#define Z_LIMBUS 10.5047608
+#define Z_LIMBUS 10.5052368
 #define Z_CORNEA 5.2898749
 #define Z_IRIS 9.85
 #define R_IRIS 5.95

@@ -224,9 +224,13 @@ def run_export(args: Any, params: Any, source: Any) -> int:
     except Exception as e:  # no EGL / GL 3.3
         return _fail(f"cannot create an off-screen OpenGL context (EGL): {e}")
 
+    keep_samples = bool(getattr(args, "gaze", False))
+
     def frames() -> Iterator[NDArray[np.uint8]]:
         for state in iter_states(sim, n, fps):
-            blocks.append(sim.pop_samples())
+            block = sim.pop_samples()          # popped every frame: memory stays flat
+            if keep_samples:
+                blocks.append(block)
             yield renderer.render(state)
 
     from tqdm import tqdm
@@ -243,7 +247,7 @@ def run_export(args: Any, params: Any, source: Any) -> int:
         renderer.release()
 
     written = [out]
-    if getattr(args, "gaze", False):
+    if keep_samples:
         from .gaze import write_gaze
         sim.advance_to_ns(round(duration_s * 1e9))
         blocks.append(sim.pop_samples())

@@ -1,0 +1,40 @@
+"""Shader and asset lookup by name (checkout or wheel), include expansion, errors."""
+
+from __future__ import annotations
+
+import pytest
+
+from eyeviewer.render import resources
+
+
+def test_shader_folder_and_sources() -> None:
+    names = resources.shader_files()
+    for vert, frag in resources.PROGRAMS.values():
+        assert vert in names and frag in names
+    src = resources.shader_source("eye.frag")
+    assert "#include" not in src                       # includes expanded
+    assert "lid_margins" in src and "R_CORNEA" in src
+    assert resources.shader_source("eye.frag") is src  # cached
+
+
+def test_missing_shader_and_program_and_asset() -> None:
+    with pytest.raises(resources.ResourceError, match="nope.frag"):
+        resources.shader_source("nope.frag")
+    with pytest.raises(resources.ResourceError, match="no program"):
+        resources.load_program(None, "nope")
+    with pytest.raises(resources.ResourceError, match="asset"):
+        resources.asset_path("nope.png")
+    assert resources.asset_path("readme/frame.png").is_file()
+
+
+def test_mesh_constants_match_the_shaders() -> None:
+    from eyeviewer.render import meshes
+    src = resources.shader_source("common.glsl")
+    consts = {line.split()[1]: float(line.split()[2]) for line in src.splitlines()
+              if line.startswith("#define") and len(line.split()) == 3
+              and line.split()[2][0].isdigit()}
+    for name in ("R_EYE", "R_CORNEA", "R_LIMBUS", "Z_LIMBUS", "Z_CORNEA"):
+        assert consts[name] == pytest.approx(getattr(meshes, name), abs=1e-5), name
+    assert meshes.R_LID > meshes.Z_APEX        # the lid shell encloses the cornea
+    m = meshes.eyeball_mesh()
+    assert m.vertices[:, 2].max() == pytest.approx(meshes.Z_APEX)
