@@ -236,10 +236,13 @@ def _psd_plot(app: AppState, height: float) -> None:
     psd = side.psd
     alpha = side.params.jitter.alpha
     if implot.begin_plot("##psd", imgui.ImVec2(-1, height), implot.Flags_.no_menus):
-        implot.setup_axes("f (Hz)", "jitter PSD (deg^2/Hz)", implot.AxisFlags_.auto_fit,
-                          implot.AxisFlags_.auto_fit)
+        fit = implot.AxisFlags_.auto_fit if psd is not None else 0
+        implot.setup_axes("f (Hz)", "jitter PSD (deg^2/Hz)", fit, fit)
         implot.setup_axis_scale(implot.ImAxis_.x1, implot.Scale_.log10)
         implot.setup_axis_scale(implot.ImAxis_.y1, implot.Scale_.log10)
+        if psd is None:     # no data yet (or jitter off): sensible empty axes
+            implot.setup_axis_limits(implot.ImAxis_.x1, 0.5, 500.0, implot.Cond_.always)
+            implot.setup_axis_limits(implot.ImAxis_.y1, 1e-8, 1e-3, implot.Cond_.always)
         implot.setup_legend(implot.Location_.north_east)
         if psd is not None:
             implot.plot_line("PSD", psd.f_plot, psd.p_plot,

@@ -350,6 +350,7 @@ def make_app_state(params: Params, source: LookPointSource, seed: int = 0,
     if compare:
         set_compare(app, True)
     app.clock.restart(0)
+    app.message = ""
     return app
 
 
