@@ -242,6 +242,11 @@ def run_export(args: Any, params: Any, source: Any) -> int:
         return _fail(f"--out {out_text}: {e}")
     except OSError as e:
         return _fail(f"--out {out_text}: cannot write: {e.strerror or e}")
+    except Exception as e:
+        import av
+        if isinstance(e, av.error.FFmpegError):
+            return _fail(f"--out {out_text}: the video encoder failed: {e}")
+        raise
     finally:
         bar.close()
         renderer.release()
