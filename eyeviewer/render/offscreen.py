@@ -2,12 +2,33 @@
 
 from __future__ import annotations
 
-from typing import Any
+import ctypes
+import functools
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .renderer import EyeRenderer, Viewport, release_framebuffer
+
+
+@functools.lru_cache(maxsize=1)
+def _egl_gl_finish() -> Callable[[], None] | None:
+    """``glFinish`` called through ctypes, which releases the GIL while it waits.
+
+    moderngl keeps the GIL during its calls, so a readback that waits for the
+    software rasterizer would stall a writer thread (the video encoder) for the
+    whole frame; waiting here first lets rendering and encoding overlap.
+    None where libEGL cannot be loaded (then moderngl simply waits itself).
+    """
+    try:
+        egl = ctypes.CDLL("libEGL.so.1")
+        egl.eglGetProcAddress.restype = ctypes.c_void_p
+        egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+        addr = egl.eglGetProcAddress(b"glFinish")
+    except (OSError, AttributeError):
+        return None
+    return ctypes.CFUNCTYPE(None)(addr) if addr else None
 
 
 def create_context(standalone: bool = True) -> Any:
@@ -52,6 +73,8 @@ class OffscreenRenderer:
     def __init__(self, size: tuple[int, int] = (1280, 720), *, eyes: int = 2,
                  plane_distance_m: float = 0.6, samples: int = 0) -> None:
         self.size = (int(size[0]), int(size[1]))
+        #: wait for the rasterizer with the GIL released (see :func:`_egl_gl_finish`)
+        self.gil_free_wait = True
         self.ctx = create_context()
         self._objs: list[Any] = []
         self.fbo = self._msaa = None
@@ -80,6 +103,8 @@ class OffscreenRenderer:
         self.renderer.render(state, target, show_look_point=show_look_point, ids=ids)
         if self._msaa is not None:
             self.ctx.copy_framebuffer(self.fbo, self._msaa)
+        if self.gil_free_wait and (finish := _egl_gl_finish()) is not None:
+            finish()                      # our EGL context is current in this thread
         return read_rgb(self.fbo)
 
     def release(self) -> None:
