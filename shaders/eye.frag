@@ -110,6 +110,9 @@ void main() {
         col += F * env(R) * 0.6 + smoothstep(0.990, 0.998, dot(R, u_key_dir)) * 1.2;
     }
     col *= shade;
+    // tear meniscus: a thin wet highlight along the lower lid margin
+    float men = clamp(1.0 - abs(phi - m.y - 0.9) / 0.7, 0.0, 1.0) * step(0.02, lid.x);
+    col += men * (1.0 - smoothstep(0.7, 1.0, abs(uc))) * vec3(0.10, 0.10, 0.11);
     if (u_ids == 1) {
         f_color = vec4(id == 0 ? vec3(0, 0, 1) : (id == 2 ? vec3(1, 0, 0) : vec3(0, 1, 0)), 1.0);
         return;

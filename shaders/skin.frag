@@ -37,16 +37,22 @@ void main() {
     float open_deg = m.x - m.y;
     float strand = 0.0;
     float below = m.x - phi;                                   // deg below the upper margin
-    if (upper && open_deg > 0.0 && below > 0.0) {
-        float k = s * 3.4;
+    if ((upper || open_deg <= 0.0) && below > -9.0) {       // closed: they hang over the seam
+        // strands fan out and slant laterally; below > 0 hangs over the eye,
+        // below < 0 lies on the lid skin above the margin (the lashes curl up)
+        float bend = -below / 10.0;                                 // 0 at the root, 1 at ~10 deg
+        float slant = 1.6 * bend * bend * (0.25 + uu) + 0.5 * bend * (hash(floor(s * 1.3)) - 0.5);
+        float k = (s - slant) * 3.3;                                // tips lean laterally
         float id = floor(k);
         float f = fract(k) - 0.5 + 0.4 * (hash(id) - 0.5);
-        float len = 1.2 + 2.4 * hash(id + 7.0);
-        strand = smoothstep(0.24, 0.06, abs(f)) * clamp(1.0 - below / len, 0.0, 1.0);
-        strand *= smoothstep(1.0, 0.55, abs(uu)) * (0.45 + 0.55 * smoothstep(-0.8, 0.8, uu));
-        strand *= clamp(open_deg / 6.0, 0.0, 1.0);
+        float down = 2.0 + 3.5 * hash(id + 7.0);                  // deg over the eye
+        float up = (3.5 + 6.5 * hash(id + 3.0)) * (0.6 + 0.5 * smoothstep(-0.6, 0.8, uu));
+        float along = below > 0.0 ? 1.0 - below / down : 1.0 + below / up;
+        float wid = 0.30 - 0.12 * clamp(1.0 - along, 0.0, 1.0);     // taper to the tips
+        strand = smoothstep(wid, wid * 0.3, abs(f)) * sqrt(clamp(along, 0.0, 1.0));
+        strand *= smoothstep(1.0, 0.6, abs(uu)) * (0.35 + 0.65 * smoothstep(-0.9, 0.7, uu));
     }
-    float a = max(cover, 0.85 * strand);
+    float a = max(cover, 0.85 * strand * step(0.0, below));
     if (u_pass == 0 && a < 1.0) discard;
     if (u_pass == 1 && (a >= 1.0 || a <= 0.0)) discard;
 
@@ -61,6 +67,6 @@ void main() {
     float lashline = above_up >= 0.0 ? clamp(1.0 - (above_up - 0.3) / 2.6, 0.0, 1.0)
                    : (below_lo >= 0.0 ? 0.3 * clamp(1.0 - (below_lo - 0.2) / 1.4, 0.0, 1.0) : 0.0);
     col = mix(col, vec3(0.02, 0.015, 0.015), 0.85 * lashline * fis);
-    col = mix(col, vec3(0.015, 0.01, 0.01), strand);
+    col = mix(col, vec3(0.015, 0.01, 0.01), below > 0.0 ? strand : 0.8 * strand);
     f_color = vec4(to_srgb(col), a);
 }
