@@ -12,7 +12,6 @@ import pytest
 
 from eyeviewer.app import state as st
 from eyeviewer.app import window as win
-from eyeviewer.sim import Params
 
 pytestmark = pytest.mark.gui
 
