@@ -221,20 +221,19 @@ def skin_arrays(eyes: int = 2) -> tuple[NDArray[np.float32], NDArray[np.int32], 
     return verts, np.ascontiguousarray(tris[~near]), np.ascontiguousarray(tris[near])
 
 
-def fissure_triangles(verts: NDArray[np.float32], tris: NDArray[np.int32], eyes: int = 2
-                      ) -> NDArray[np.int32]:
-    """The triangles of ``tris`` that the lid margins, lash lines and lashes can reach.
-
-    (A box around each palpebral fissure, for the blended second skin pass;
-    lid follow up to about 16 deg stays inside it.)
+def split_fissure(verts: NDArray[np.float32], tris: NDArray[np.int32], eyes: int = 2
+                  ) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
+    """Split ``tris`` into those the lid margins, lash lines and lashes can reach
+    (a box around each palpebral fissure; lid follow up to about 16 deg stays
+    inside it) and the rest, which needs no lid shading.
     """
     from .rig import eye_centres_m
     cen = verts[tris, :2].mean(axis=1)
-    keep = np.zeros(len(tris), bool)
+    box = np.zeros(len(tris), bool)
     for c in eye_centres_m(eyes):
         cx = float(c[0]) * 1000.0
-        keep |= (np.abs(cen[:, 0] - cx) < 13.5) & (cen[:, 1] > -10.0) & (cen[:, 1] < 11.0)
-    return np.ascontiguousarray(tris[keep])
+        box |= (np.abs(cen[:, 0] - cx) < 13.5) & (cen[:, 1] > -10.0) & (cen[:, 1] < 11.0)
+    return np.ascontiguousarray(tris[box]), np.ascontiguousarray(tris[~box])
 
 
 def skin_mesh(eyes: int = 2) -> trimesh.Trimesh:

@@ -110,9 +110,11 @@ class EyeRenderer:
         sv, far, near = meshes.skin_arrays(self.eyes)
         self._skin_vbo = self._keep(ctx.buffer(sv.tobytes()))
         self._skin_vaos = []
-        edge = meshes.fissure_triangles(sv, near, self.eyes)
-        for prog, tris in ((self.programs["skin_far"], far), (self.programs["skin"], near),
-                           (self.programs["skin"], edge)):
+        box, ring = meshes.split_fissure(sv, near, self.eyes)
+        # far: static (cached per size); ring: near the eyes but out of the lids'
+        # reach (cheap shader, drawn for its depth); box: the lids (lid shader)
+        for prog, tris in ((self.programs["skin_far"], far), (self.programs["skin_far"], ring),
+                           (self.programs["skin"], box)):
             ibo = self._keep(ctx.buffer(tris.tobytes()))
             self._skin_vaos.append(self._keep(ctx.vertex_array(
                 prog, [(self._skin_vbo, "3f 3f", "in_pos", "in_colour")], ibo, 4)))
@@ -205,7 +207,7 @@ class EyeRenderer:
 
         self._tex_iris.use(0)
         self._tex_sclera.use(1)
-        far_vao, near_vao, edge_vao = self._skin_vaos
+        far_vao, ring_vao, box_vao = self._skin_vaos
         skin = self.programs["skin"]
         cache = None if ids else self._far_cache(target, vp, mvp)
         if cache is not None:
@@ -219,8 +221,10 @@ class EyeRenderer:
             far_vao.render()
         # opaque skin around the eyes first: its depth culls the hidden parts
         # of the eyeballs before they are shaded
+        self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
+        ring_vao.render()
         self._set(skin, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids), "u_pass": 0})
-        near_vao.render()
+        box_vao.render()
 
         eye_prog = self.programs["eye"]
         self._set(eye_prog, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids),
@@ -236,7 +240,7 @@ class EyeRenderer:
         ctx.blend_func = ctx.SRC_ALPHA, ctx.ONE_MINUS_SRC_ALPHA
         ctx.depth_func = "<"
         self._set(skin, {"u_pass": 1})
-        edge_vao.render()
+        box_vao.render()
 
         if show_look_point and not ids:
             ctx.disable(ctx.DEPTH_TEST)
