@@ -23,6 +23,8 @@ from .atomic import OutputError, atomic_file, atomic_files, check_writable_dir
 VIDEO_SUFFIXES = (".mp4",)
 #: libx264 settings (yuv420p for players everywhere); "medium" is x264's own default
 H264_OPTIONS = {"crf": "20", "preset": "medium"}
+#: encoder threads (0: libx264 decides, about 1.5 per CPU)
+H264_THREADS = 0
 
 
 class ExportError(Exception):
@@ -100,6 +102,7 @@ class Mp4Sink:
         s.width, s.height = size
         s.pix_fmt = "yuv420p"
         s.options = dict(H264_OPTIONS)
+        s.codec_context.thread_count = H264_THREADS
         self._s = s
         self._k = 0
 
