@@ -10,12 +10,12 @@ level of nesting is enough for our files, but recursion is supported).
 from __future__ import annotations
 
 import functools
-import importlib.resources
 import re
 from pathlib import Path
 from typing import Any
 
-_CHECKOUT = Path(__file__).resolve().parents[2]
+from ..resources import asset_dir, shader_dir
+
 _INCLUDE = re.compile(r'^[ \t]*#include[ \t]+"([^"]+)"[ \t]*$', re.MULTILINE)
 
 #: program name -> (vertex shader file, fragment shader file)
@@ -29,28 +29,6 @@ PROGRAMS: dict[str, tuple[str, str]] = {
 
 class ResourceError(FileNotFoundError):
     """A shader or asset file is missing."""
-
-
-def _data_dir(kind: str) -> Path:
-    try:
-        cand = importlib.resources.files("eyeviewer") / "_data" / kind
-        if cand.is_dir():
-            return Path(str(cand))
-    except (ModuleNotFoundError, TypeError):  # pragma: no cover
-        pass
-    return _CHECKOUT / kind
-
-
-@functools.lru_cache(maxsize=None)
-def shader_dir() -> Path:
-    """The folder that holds the GLSL files."""
-    return _data_dir("shaders")
-
-
-@functools.lru_cache(maxsize=None)
-def asset_dir() -> Path:
-    """The folder that holds meshes, textures and presets."""
-    return _data_dir("assets")
 
 
 def asset_path(name: str) -> Path:
