@@ -29,9 +29,9 @@ def main() -> int:
     ap.add_argument("--no-panels", action="store_true", help="F1: panels and plots hidden")
     ap.add_argument("--vsync", action="store_true", help="swap interval 1 (default 0: unthrottled)")
     ap.add_argument("--source", default="random")
-    ap.add_argument("--scale", type=float, default=None,
-                    help="eyes' internal resolution (default: as the viewer, 0.7 on a "
-                         "software GL, else 1)")
+    ap.add_argument("--scale", type=float, default=1.0,
+                    help="eyes' internal resolution (default 1, as the viewer: straight "
+                         "into the window; below 1: off-screen and scaled up)")
     args = ap.parse_args()
 
     from eyeviewer.app.viewer import display_problem
@@ -42,8 +42,7 @@ def main() -> int:
     import glfw
 
     from eyeviewer.app import state as st
-    from eyeviewer.app.window import (STAGES, close_window, default_render_scale, draw_frame,
-                                      open_window)
+    from eyeviewer.app.window import STAGES, close_window, draw_frame, open_window
     from eyeviewer.sim import Params
     from eyeviewer.sim.sources import make_source
 
@@ -52,7 +51,7 @@ def main() -> int:
                             compare=args.compare, clock=st.WallClock())
     app.show_panels = not args.no_panels
     gui = open_window(app, (w, h), vsync=args.vsync)
-    app.render_scale = default_render_scale(gui) if args.scale is None else args.scale
+    app.render_scale = args.scale
     try:
         for _ in range(args.warmup):
             glfw.poll_events()

@@ -4,9 +4,7 @@ Without a display it exits with status 2 and one sentence naming the headless
 commands, before any window is made.  ``--frames N`` draws N frames with a
 fixed 1/60 s simulation step (so the picture is reproducible), and
 ``--screenshot PNG`` saves the whole window (panels included) after the last
-frame, with the eyes at full resolution; otherwise the simulation follows the
-wall clock, and on a software GL (Mesa llvmpipe) the eyes are drawn at 0.7x
-the window's resolution and scaled up (Display panel: "eye resolution").
+frame; otherwise the simulation follows the wall clock.
 """
 
 from __future__ import annotations
@@ -57,8 +55,7 @@ def run_view(args: argparse.Namespace, params: Params, source: LookPointSource) 
     import glfw
 
     from . import state as st
-    from .window import (WindowError, close_window, default_render_scale, draw_frame,
-                         open_window, run_loop)
+    from .window import WindowError, close_window, draw_frame, open_window, run_loop
 
     clock = st.FixedClock() if frames else st.WallClock()
     app = st.make_app_state(params, source, seed=getattr(args, "seed", 0) or 0,
@@ -69,8 +66,6 @@ def run_view(args: argparse.Namespace, params: Params, source: LookPointSource) 
         glfw.terminate()
         print(HEADLESS.format(why=str(e)), file=sys.stderr)
         return 2
-    if not frames:      # interactive: a software GL draws the eyes at 0.7x and scales up
-        app.render_scale = default_render_scale(gui)
     if frames:          # scripted runs take no pointer input (the X pointer may be anywhere)
         glfw.set_cursor_pos_callback(gui.window, lambda *_: None)
         glfw.set_mouse_button_callback(gui.window, lambda *_: None)

@@ -31,8 +31,6 @@ from .png import write_png
 from .state import AppState
 
 BACKGROUND = (0.08, 0.08, 0.09)
-#: the eyes' internal resolution for interactive use on a software rasteriser
-SOFTWARE_RENDER_SCALE = 0.7
 STAGES = ("sim", "eyes", "ui", "ui_draw", "swap")
 
 
@@ -65,9 +63,10 @@ class EyeTarget:
     size, shown by drawing one linearly filtered quad over the eye area.
 
     Used only when the user lowers the eyes' resolution (Display panel), for a GL
-    whose fragment cost dominates (large windows on a software rasteriser); at
-    scale 1 the renderer draws straight into the window.  On Mesa llvmpipe at
-    1280x720 it does not pay: the extra pass costs more than the pixels saved.
+    whose fragment cost dominates (very large windows on a software rasteriser);
+    at scale 1 (the default) the renderer draws straight into the window.  On
+    Mesa llvmpipe at 1280x720, 0.7 measured no faster than 1 (bench/bench_viewer.py
+    --scale): the extra pass and its sync cost about what the pixels save.
     Its GL objects are made once per size and released in :meth:`release`.
     """
 
@@ -318,16 +317,6 @@ def close_window(gui: Gui) -> None:
     imgui.destroy_context(gui.imgui_ctx)
     gui.ctx.release()
     glfw.destroy_window(gui.window)
-
-
-def is_software_gl(ctx: moderngl.Context) -> bool:
-    """Mesa llvmpipe / softpipe / swrast: fragment-bound, worth a lower eye resolution."""
-    name = str(ctx.info.get("GL_RENDERER", "")).lower()
-    return any(k in name for k in ("llvmpipe", "softpipe", "swrast", "software"))
-
-
-def default_render_scale(gui: Gui) -> float:
-    return SOFTWARE_RENDER_SCALE if is_software_gl(gui.ctx) else 1.0
 
 
 # ------------------------------------------------------------------- frame
