@@ -222,6 +222,7 @@ class Side:
         return self.sim.params
 
     def set_params(self, params: Params) -> None:
+        self.sync_probe()               # the probe changes at the same instant
         self.sim.set_params(params)
         self.probe.set_params(jitter_probe_params(params))
 
@@ -237,7 +238,14 @@ class Side:
     def advance_to_ns(self, t_ns: int) -> None:
         self.state = self.sim.advance_to_ns(t_ns)
         self.history.append(self.sim.pop_samples())
-        self.probe.advance_to_ns(t_ns)
+
+    def sync_probe(self) -> None:
+        """Bring the jitter probe to the simulator's time.  It is advanced lazily
+        (when the PSD is computed, or before a parameter change), in one call
+        instead of one per frame; its samples are the same either way."""
+        t_ns = int(round(self.sim.time_s * NS))
+        if t_ns > int(round(self.probe.time_s * NS)):
+            self.probe.advance_to_ns(t_ns)
         s = self.probe.pop_samples()
         if len(s):
             self.jitter.append((s["x_clean"].copy(), s["y_clean"].copy()))
@@ -247,6 +255,7 @@ class Side:
                 self._jitter_n -= self.jitter.popleft()[0].size
 
     def jitter_window(self, seconds: float) -> tuple[NDArray, NDArray]:
+        self.sync_probe()
         fs = self.probe.params.sampling.rate_hz
         n = int(seconds * fs)
         if not self.jitter:

@@ -50,6 +50,7 @@ def test_ticks_follow_the_clock_exactly():
         st.tick(app)
     assert app.t_ns == 333 * 1_000_000
     assert app.sides[0].sim.time_s == pytest.approx(0.333, abs=1e-12)
+    app.sides[0].sync_probe()                     # the jitter probe follows lazily
     assert app.sides[0].probe.time_s == app.sides[0].sim.time_s
 
 
@@ -159,5 +160,6 @@ def test_jitter_buffer_holds_the_psd_window_and_no_more():
     side = app.sides[0]
     x, y = side.jitter_window(app.psd_window_s)
     assert x.size == y.size == int(app.psd_window_s * 1000)
-    assert sum(b[0].size for b in side.jitter) < (app.psd_window_s + 0.1) * 1000
+    # whole blocks are dropped: at most one PSD interval (0.5 s) more than the window
+    assert sum(b[0].size for b in side.jitter) <= (app.psd_window_s + app.psd_every_s) * 1000 + 20
     assert side.psd is not None and side.psd.slope == pytest.approx(-0.6, abs=0.25)
