@@ -43,7 +43,7 @@ TOGGLES: tuple[tuple[str, str], ...] = (
 CONTROLS_W = 360
 PLOTS_H = 250
 _COLORS = {
-    "look point": imgui.ImVec4(0.95, 0.35, 0.3, 1.0),
+    "target": imgui.ImVec4(0.95, 0.35, 0.3, 1.0),       # the look point
     "clean eye": imgui.ImVec4(0.35, 0.75, 1.0, 1.0),
     "tracked": imgui.ImVec4(0.7, 0.7, 0.7, 0.6),
 }
@@ -225,7 +225,7 @@ def _time_plot(title: str, w: dict, key: str, window_s: float, height: float,
         implot.setup_axis_limits(implot.ImAxis_.x1, -window_s, 0.0, implot.Cond_.always)
         t = w["t_s"]
         for label, col in (("tracked", f"{key}"), ("clean eye", f"{key}_clean"),
-                           ("look point", f"{key}_target")):
+                           ("target", f"{key}_target")):
             implot.plot_line(label, t, np.ascontiguousarray(w[col]),
                              implot.Spec(line_color=_COLORS[label], line_weight=1.5))
         implot.end_plot()
@@ -253,7 +253,7 @@ def _psd_plot(app: AppState, height: float) -> None:
                 mid = lf.mean()
                 y_mid = psd.intercept + psd.slope * mid
                 implot.plot_line(f"fit {psd.slope:+.2f}", f, 10 ** (y_mid + psd.slope * (lf - mid)),
-                                 implot.Spec(line_color=_COLORS["look point"], line_weight=2))
+                                 implot.Spec(line_color=_COLORS["target"], line_weight=2))
                 implot.plot_line(f"target {-alpha:+.2f}", f, 10 ** (y_mid - alpha * (lf - mid)),
                                  implot.Spec(line_color=_COLORS["tracked"], line_weight=2))
         implot.end_plot()
