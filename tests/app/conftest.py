@@ -23,8 +23,10 @@ def _start_xvfb() -> tuple[subprocess.Popen | None, str | None, str]:
     if exe is None:
         return None, None, "Xvfb is not installed (apt-get install -y xvfb)"
     r, w = os.pipe()
+    # -terminate: the server exits when its last client (this test process) goes,
+    # even if the process dies without running the fixture's teardown
     proc = subprocess.Popen([exe, "-displayfd", str(w), "-screen", "0", "1280x720x24",
-                             "-nolisten", "tcp"], pass_fds=(w,),
+                             "-nolisten", "tcp", "-terminate"], pass_fds=(w,),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     os.close(w)
     deadline = time.monotonic() + 20
