@@ -63,6 +63,10 @@ def display():
     from eyeviewer.app.viewer import display_problem
     why = display_problem()
     if why is not None:
+        if proc is not None:
+            proc.terminate()
+            proc.wait(10)
+            os.environ.pop("DISPLAY", None)
         if ci:
             pytest.fail(f"CI=true but the viewer cannot use display {name}: {why}")
         pytest.skip(f"the viewer cannot use display {name}: {why}")
