@@ -206,5 +206,7 @@ def test_eyeviewer_csv_export_reads_back(recordings, tmp_path):
     csv_path = write_gaze(rec, tmp_path, fmt="csv")[0]
     a = RecordedSource(csv_path)
     b = RecordedSource(path)
-    assert [(p.x_deg, p.y_deg) for p in a.points] == pytest.approx(
-        [(p.x_deg, p.y_deg) for p in b.points], abs=1e-6)
+    pa = np.array([(p.x_deg, p.y_deg) for p in a.points])
+    pb = np.array([(p.x_deg, p.y_deg) for p in b.points])
+    assert pa.shape == pb.shape
+    np.testing.assert_allclose(pa, pb, rtol=0, atol=1e-6)
