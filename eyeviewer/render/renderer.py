@@ -53,6 +53,10 @@ def release_framebuffer(fbo: Any) -> None:
     fbo.release()
 
 
+def _multisampled(target: Any) -> bool:
+    return any(getattr(a, "samples", 0) for a in target.color_attachments)
+
+
 class EyeRenderer:
     """Draws the eye pair (or a single eye) for one state into a framebuffer.
 
@@ -122,6 +126,7 @@ class EyeRenderer:
         self._dot_vbo = self._keep(ctx.buffer(quad.tobytes()))
         self._dot_vao = self._keep(ctx.vertex_array(
             self.programs["dot"], [(self._dot_vbo, "2f", "in_corner")]))
+        self._copy_vao = self._keep(ctx.vertex_array(self.programs["copy"], []))
         self._tex_iris = self._texture(textures.iris_texture(), mipmaps=False, repeat_y=False)
         self._tex_sclera = self._texture(textures.sclera_texture(), mipmaps=False, repeat_y=False)
         self._centres_mm = rig.eye_centres_m(self.eyes) * 1000.0
@@ -212,10 +217,17 @@ class EyeRenderer:
         cache = None if ids else self._far_cache(target, vp, mvp)
         if cache is not None:
             # the skin away from the eyes never changes: drawn once per size,
-            # then copied in (a plain colour copy; the depth stays cleared)
-            ctx.copy_framebuffer(target, cache)
-            target.use()
-            ctx.viewport = vp
+            # then copied in (colour only; the depth stays cleared)
+            if tuple(vp) == (0, 0, *(int(v) for v in target.size)) and not _multisampled(target):
+                ctx.copy_framebuffer(target, cache)
+                target.use()
+                ctx.viewport = vp
+            else:                      # a sub-viewport (the viewer's eye view)
+                ctx.disable(ctx.DEPTH_TEST)
+                self._far["color"].use(2)
+                self._set(self.programs["copy"], {"u_image": 2, "u_offset": (vp[0], vp[1])})
+                self._copy_vao.render(vertices=3)
+                ctx.enable(ctx.DEPTH_TEST)
         else:
             self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
             far_vao.render()
@@ -260,17 +272,16 @@ class EyeRenderer:
         ctx.scissor = None
 
     def _far_cache(self, target: Any, vp: Viewport, mvp: tuple[float, ...]) -> Any | None:
-        """A framebuffer holding the static far skin for ``target``'s size, or None.
+        """A framebuffer holding the static far skin for a viewport's size, or None.
 
-        Only for targets that the viewport covers whole and that are not
-        multisampled (a framebuffer copy can neither offset nor resample);
-        made once per size, released with the renderer.
+        The view-projection depends only on the viewport's size, so the image is
+        made once per size (released with the renderer) and copied in: with a
+        framebuffer copy when the viewport covers a plain target whole, else with
+        a texel-for-texel copy pass (any offset, any target).
         """
-        size = tuple(int(v) for v in target.size)
-        if tuple(vp) != (0, 0, *size) or not target.glo:
+        if not target.glo:
             return None
-        if any(getattr(a, "samples", 0) for a in target.color_attachments):
-            return None
+        size = (int(vp[2]), int(vp[3]))
         if self._far.get("size") != size:
             for key in ("fbo", "color", "depth"):
                 obj = self._far.pop(key, None)
@@ -278,7 +289,8 @@ class EyeRenderer:
                     self._res.remove(obj)
                     release_framebuffer(obj) if key == "fbo" else obj.release()
             ctx = self.ctx
-            color = self._keep(ctx.renderbuffer(size, 4))
+            color = self._keep(ctx.texture(size, 4))
+            color.filter = (ctx.NEAREST, ctx.NEAREST)
             depth = self._keep(ctx.depth_renderbuffer(size))
             fbo = self._keep(ctx.framebuffer([color], depth))
             fbo.use()
@@ -289,6 +301,9 @@ class EyeRenderer:
             self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": 0})
             self._skin_vaos[0].render()
             self._far = {"size": size, "fbo": fbo, "color": color, "depth": depth}
+            target.use()
+            ctx.viewport = vp
+            ctx.scissor = vp
         return self._far["fbo"]
 
     # ------------------------------------------------------- look point <-> px

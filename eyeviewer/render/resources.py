@@ -24,6 +24,7 @@ PROGRAMS: dict[str, tuple[str, str]] = {
     "skin": ("skin.vert", "skin.frag"),
     "skin_far": ("skin.vert", "skin_far.frag"),
     "dot": ("dot.vert", "dot.frag"),
+    "copy": ("copy.vert", "copy.frag"),
 }
 
 

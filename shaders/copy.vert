@@ -1,0 +1,8 @@
+#version 330
+// A full-viewport triangle (no vertex buffer needed).
+out vec2 v_dummy;
+void main() {
+    vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
+    v_dummy = p;
+    gl_Position = vec4(p, 0.0, 1.0);
+}
