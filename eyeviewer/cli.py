@@ -62,7 +62,8 @@ def _allowed(dotted: str) -> str:
 def add_model_options(p: argparse.ArgumentParser) -> None:
     """The shared model options of every command (ARCHITECTURE.md)."""
     g = p.add_argument_group("model")
-    g.add_argument("--seed", type=int, default=0, help="seed of every random stream (default 0)")
+    g.add_argument("--seed", type=_positive_int("--seed", 0, 2 ** 63 - 1), default=0,
+                   help="seed of every random stream (default 0)")
     g.add_argument("--preset", metavar="FILE.toml", help="parameters from a preset file")
     g.add_argument("--source", default=None, metavar="SPEC",
                    help="look points: " + " | ".join(SOURCE_NAMES))
@@ -102,10 +103,13 @@ def model_from_args(args: argparse.Namespace, default_source: str = "random",
         if value is None:
             continue
         flag = "--" + opt.replace("_", "-")
+        lo, hi = field_info(dotted).get("range", (None, None))
+        if lo is not None and not (math.isfinite(value) and lo <= value <= hi):
+            raise CLIError(f"{flag} {value:g} is out of range; allowed: {_allowed(dotted)}")
         try:
             params = params.replace(**{dotted: value})
-        except ParamError:
-            raise CLIError(f"{flag} {value:g} is out of range; allowed: {_allowed(dotted)}") from None
+        except ParamError as e:        # a cross-field check (e.g. with the preset)
+            raise CLIError(f"{flag} {value:g}: {e}") from None
     try:
         source = make_source(args.source or default_source)
     except SourceError as e:
@@ -149,10 +153,24 @@ def _size(text: str) -> tuple[int, int]:
 
 
 # ---------------------------------------------------------------- commands
+#: the most samples one `simulate` run holds in memory (about 390 bytes each)
+MAX_SAMPLES = 50_000_000
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
+    from .io.atomic import OutputError, check_writable_dir
     from .io.gaze import GazeWriteError, write_gaze
     from .sim import simulate
     params, source = model_from_args(args)
+    n = args.duration * params.sampling.rate_hz
+    if n > MAX_SAMPLES:
+        raise CLIError(f"--duration {args.duration:g} s at {params.sampling.rate_hz:g} Hz is "
+                       f"{n / 1e6:.1f} M samples; allowed: up to {MAX_SAMPLES / 1e6:.0f} M in one "
+                       f"run (about 20 GB of memory); split the run with different --seed values")
+    try:
+        check_writable_dir(Path(args.out))
+    except OutputError as e:
+        raise CLIError(f"--out {args.out}: {e}") from None
     rec = simulate(args.duration, seed=args.seed, params=params, source=source)
     try:
         paths = write_gaze(rec, Path(args.out), fmt=args.format, subject=args.subject)

@@ -49,17 +49,19 @@ def load_preset(path: str | Path) -> Params:
     if not p.exists() and not p.suffix and (bp := bundled().get(str(path))) is not None:
         p = bp
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8-sig")
     except OSError as e:
         raise PresetError(f"cannot read {p}: {e.strerror or e}") from None
+    except UnicodeDecodeError:
+        raise PresetError(f"{p} is not a UTF-8 text (TOML) file") from None
     return parse_preset(text, str(p))
 
 
 def preset_description(path: Path) -> str:
     """The ``description`` string of a preset file ("" if none)."""
     try:
-        return str(tomllib.loads(path.read_text()).get("description", ""))
-    except (OSError, tomllib.TOMLDecodeError):
+        return str(tomllib.loads(path.read_text(encoding="utf-8-sig")).get("description", ""))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         return ""
 
 

@@ -57,29 +57,36 @@ class NoiseProcess:
 
     The white input is unit-variance (callers scale by sigma), drawn from its own
     ``numpy.random.Generator`` in grid order, so the values at each grid index are
-    the same however the grid is extended (one call or many).  Values between grid
-    points are linearly interpolated.  The filter may be replaced while running
-    (:meth:`set_filter`): the new filter's state is warmed up on the stored white
-    history, so the process continues without the start-up transient of a filter
-    begun at rest.
+    the same however the grid is extended (one call or many).  The process is a
+    discrete-time one: at a time between grid points it holds the value of the
+    last grid point (zero-order hold), so its variance does not depend on where
+    samples fall between grid points.
+
+    The filter starts in its stationary state: before grid index 0 it runs over
+    ``settle`` white values from the same stream (five time constants of the
+    slowest pole are enough), so short runs do not begin with a start-up
+    transient.  The filter may be replaced while running (:meth:`set_filter`):
+    the new filter's state is warmed up on the last ``settle`` white values.
 
     Parameters
     ----------
     sos : (n_sections, 6) float64 array, or None for white noise.
-    fs_hz : grid rate in Hz (integer-valued rates keep grid times exact in ns).
+    fs_hz : grid rate in Hz.
     rng : the stream's own generator.
-    history : number of white samples kept for warming up a replaced filter.
+    settle : white values for the warm-up (and the history kept for set_filter).
     """
 
     _TRIM_AT = 1 << 19   # trim when this many values are held (keeps copies small)
 
     def __init__(self, sos: NDArray[np.float64] | None, fs_hz: float,
-                 rng: np.random.Generator, history: int = 100_000) -> None:
+                 rng: np.random.Generator, settle: int = 100_000) -> None:
         self.fs_hz = float(fs_hz)
         self._rng = rng
         self._sos = sos
-        self._zi = None if sos is None else np.zeros((sos.shape[0], 2))
-        self._history = int(history)
+        self._history = max(int(settle), 1)
+        self._zi = None
+        if sos is not None:
+            self._zi = steady_state_zi(sos, rng.standard_normal(int(settle)))
         self._base = 0                      # grid index of buffer element 0
         self._len = 0                       # valid elements in the buffers
         self._y = np.zeros(4096)            # filtered values (capacity-doubling buffer)
@@ -138,29 +145,23 @@ class NoiseProcess:
         return self._y[:n].copy()
 
     @staticmethod
-    def grid_position(t_ns: NDArray[np.int64], fs_hz: float
-                      ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-        """Grid index and fraction of times ``t_ns`` on a grid of rate ``fs_hz``."""
-        pos = np.asarray(t_ns, dtype=np.int64) * (fs_hz * 1e-9)
-        idx = pos.astype(np.int64)          # times are >= 0: truncation is floor
-        return idx, pos - idx
+    def grid_index(t_ns: NDArray[np.int64], fs_hz: float) -> NDArray[np.int64]:
+        """Index of the grid step holding each time ``t_ns`` (int64 ns, >= 0)."""
+        rate = int(round(fs_hz))
+        if rate == fs_hz:                       # exact integer arithmetic
+            return (np.asarray(t_ns, dtype=np.int64) * rate) // 1_000_000_000
+        return (np.asarray(t_ns, dtype=np.int64) * (fs_hz * 1e-9)).astype(np.int64)
 
-    def interp(self, idx: NDArray[np.int64], frac: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Values at grid positions ``idx + frac`` (from :meth:`grid_position`)."""
+    def at_index(self, idx: NDArray[np.int64]) -> NDArray[np.float64]:
+        """Values at grid indices ``idx`` (non-decreasing, from :meth:`grid_index`)."""
         if idx.size == 0:
             return np.zeros(idx.shape)
-        self._ensure(int(idx[-1] if idx.ndim == 1 else idx.max()) + 2)
+        self._ensure(int(idx[-1]) + 1)
         i = idx - self._base if self._base else idx
-        if i.size and int(i.min()) < 0:
+        if int(i[0]) < 0:
             raise RuntimeError("noise requested before the retained window")
-        y0 = self._y[i]
-        y1 = self._y[i + 1]
-        y1 -= y0
-        y1 *= frac
-        y1 += y0
-        return y1
+        return self._y[i]
 
     def at_ns(self, t_ns: NDArray[np.int64]) -> NDArray[np.float64]:
-        """Values at times ``t_ns`` (int64 nanoseconds, non-decreasing), linear between grid points."""
-        idx, frac = self.grid_position(t_ns, self.fs_hz)
-        return self.interp(idx, frac)
+        """Values at times ``t_ns`` (int64 nanoseconds, non-decreasing), held between grid points."""
+        return self.at_index(self.grid_index(t_ns, self.fs_hz))

@@ -56,7 +56,11 @@ class _Group:
                 raise ParamError(f"{name} = {v!r} is not a number; allowed: "
                                  f"{_fmt(md['range'][0])} to {_fmt(md['range'][1])} {md['unit']}")
             lo, hi = md["range"]
-            if not math.isfinite(v) or not (lo <= v <= hi):
+            try:
+                ok = math.isfinite(v) and lo <= v <= hi
+            except OverflowError:        # an int too large for a float
+                ok = False
+            if not ok:
                 raise ParamError(f"{name} = {v!r} is out of range; allowed: "
                                  f"{_fmt(lo)} to {_fmt(hi)} {md['unit']}".rstrip())
             if md.get("integer") and float(v) != int(v):
@@ -219,6 +223,15 @@ class Params:
         lo, hi = jitter_band_hz(j.f0_hz, fs, j.f_lo_hz, j.f_hi_hz)
         if not lo < hi:
             raise ParamError(f"jitter band f_lo_hz = {lo:g} must be below f_hi_hz = {hi:g}")
+        # Sampling periods are N(1000/F, sd) ms clipped at 1 ns: allow at most 5 % of
+        # the normal below zero (sd <= nominal / 1.645), or the clip biases the rate.
+        nominal_ms = 1000.0 / self.sampling.rate_hz
+        if self.sampling.period_sd_ms > nominal_ms / 1.645:
+            raise ParamError(
+                f"sampling.period_sd_ms = {self.sampling.period_sd_ms:g} is too large for "
+                f"sampling.rate_hz = {self.sampling.rate_hz:g}; allowed: up to "
+                f"{nominal_ms / 1.645:.3g} ms (1000/F / 1.645, so that under 5 % of the "
+                f"periods would be negative)")
         if hi >= 0.5 * fs:
             raise ParamError(f"jitter.f_hi_hz = {hi:g} must be below half the noise rate "
                              f"({0.5 * fs:g} Hz)")

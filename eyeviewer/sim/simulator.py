@@ -12,9 +12,10 @@ equivalent in distribution; the statistics of section 8 are the contract):
   ``C_{i-1} + H((t - t0) / dt) (C_i - C_{i-1})``, evaluated at any instant.
 * The jitter and pupil-unrest noises are filtered-noise processes on their own
   clock (``clock.noise_rate_hz``, default 1 kHz, always above twice the band's
-  upper edge), linearly interpolated between grid points.
+  upper edge), started in their stationary state and held between grid points.
 * The tracker's sampling clock draws periods N(1000/F, sd) ms, clipped below at
-  ``h`` so that time strictly increases; tracker noise is drawn per sample.
+  1 ns so that time strictly increases (Params refuses an sd for which more than
+  5 % of periods would be clipped); tracker noise is drawn per sample.
 
 Each random stream (timeline, source, blinks, jitter x, jitter y, pupil,
 sampling periods, tracker noise) is its own ``numpy.random.Generator``, spawned
@@ -68,6 +69,12 @@ class EyeState:
     lid_openness: float
     lid_follow_deg: float
     label: str
+
+
+def _settle(f_lo_hz: float, fs_hz: float) -> int:
+    """Grid values for a filter to reach its stationary state: five time constants
+    of its slowest pole, ``5 / (2 pi f_lo)`` (state left: e^-5 = 0.7 %)."""
+    return int(math.ceil(5.0 / (2.0 * math.pi * f_lo_hz) * fs_hz))
 
 
 class _Buffered:
@@ -149,9 +156,11 @@ class Simulator:
         ss = np.random.SeedSequence(self.seed).spawn(len(STREAMS))
         self._rng = {name: np.random.Generator(np.random.PCG64(s)) for name, s in zip(STREAMS, ss)}
         fs = p.clock.noise_rate_hz
-        self._jx = NoiseProcess(self._jitter_sos(p), fs, self._rng["jitter_x"])
-        self._jy = NoiseProcess(self._jitter_sos(p), fs, self._rng["jitter_y"])
-        self._pupil = NoiseProcess(self._pupil_sos(p), fs, self._rng["pupil"])
+        jlo = jitter_band_hz(p.jitter.f0_hz, fs, p.jitter.f_lo_hz, p.jitter.f_hi_hz)[0]
+        plo = jitter_band_hz(p.pupil.f0_hz, fs, None, None)[0]
+        self._jx = NoiseProcess(self._jitter_sos(p), fs, self._rng["jitter_x"], _settle(jlo, fs))
+        self._jy = NoiseProcess(self._jitter_sos(p), fs, self._rng["jitter_y"], _settle(jlo, fs))
+        self._pupil = NoiseProcess(self._pupil_sos(p), fs, self._rng["pupil"], _settle(plo, fs))
         self._periods = _Buffered(self._rng["period"])
         self._tracker = _Buffered(self._rng["tracker"])
         self._t_ns = 0
@@ -260,7 +269,10 @@ class Simulator:
         The saccade starts after ``fixation.latency_s``; a target set during a
         saccade is taken up when that saccade has landed.
         """
-        if not isinstance(self.source, InteractiveSource):
+        if not (math.isfinite(x_deg) and math.isfinite(y_deg)):
+            raise ValueError(f"target ({x_deg!r}, {y_deg!r}) must be finite degrees")
+        switched = not isinstance(self.source, InteractiveSource)
+        if switched:
             cur = self.state()
             self.source = InteractiveSource(cur.target_x_deg, cur.target_y_deg)
         self.source.set_target(x_deg, y_deg)
@@ -268,7 +280,9 @@ class Simulator:
         if self._seg["kind"][i] != FIX:
             return  # taken up by the fixation that follows the saccade
         t0, t1 = int(self._seg["t0"][i]), int(self._seg["t1"][i])
-        if t1 == OPEN:
+        if t1 == OPEN or switched:
+            # (re)plan: the saccade follows after the latency, not after the end
+            # that the previous, non-interactive source had drawn
             self._plan_after_fixation(max(t0, self._t_ns))
         else:
             self._next_lp = self.source.next(self._rng["source"])
@@ -355,10 +369,10 @@ class Simulator:
         x0, y0 = col("x0"), col("y0")
         x = x0 + hq * (col("x1") - x0)
         y = y0 + hq * (col("y1") - y0)
-        gi, gf = NoiseProcess.grid_position(t, self._jx.fs_hz)
+        gi = NoiseProcess.grid_index(t, self._jx.fs_hz)
         if p.jitter.enabled and p.jitter.sigma_deg > 0:
-            x += p.jitter.sigma_deg * self._jx.interp(gi, gf)
-            y += p.jitter.sigma_deg * self._jy.interp(gi, gf)
+            x += p.jitter.sigma_deg * self._jx.at_index(gi)
+            y += p.jitter.sigma_deg * self._jy.at_index(gi)
         label = col("kind")
         lid = np.ones(t.shape)
         if p.blink.enabled and self._blk.n:
@@ -376,7 +390,7 @@ class Simulator:
                 label[ka:kb] = BLINK
         q = p.pupil
         if q.unrest and q.amplitude > 0:
-            pupil = np.clip(q.d0_mm * (1.0 + q.amplitude * self._pupil.interp(gi, gf)), q.min_mm, q.max_mm)
+            pupil = np.clip(q.d0_mm * (1.0 + q.amplitude * self._pupil.at_index(gi)), q.min_mm, q.max_mm)
         else:
             pupil = np.full(t.shape, q.d0_mm)
         out = {"t_ns": t, "x_clean": x, "y_clean": y, "x_target": col("tx"),
@@ -402,7 +416,7 @@ class Simulator:
     def _sample_chunk(self, t_end: int, max_k: int) -> NDArray[np.int64]:
         """Up to ``max_k`` sample times in [next sample, t_end], consuming their periods.
 
-        Sample j's successor comes ``max(rint(1e9/F + sd z_j), h)`` ns later, z_j
+        Sample j's successor comes ``max(rint(1e9/F + sd z_j), 1)`` ns later, z_j
         being the j-th draw of the period stream, whatever the chunking.
         """
         nxt = self._next_sample_ns
@@ -411,10 +425,9 @@ class Simulator:
         p = self._params
         nominal = NS / p.sampling.rate_hz
         sd = p.sampling.period_sd_ms * 1e6
-        h = int(round(p.clock.h_s * NS))
         k = min(int((t_end - nxt) / nominal * 1.02) + 16, max_k)
         per = np.rint(self._periods.peek(k) * sd + nominal).astype(np.int64)
-        np.maximum(per, h, out=per)
+        np.maximum(per, 1, out=per)       # strictly increasing (see Params' check)
         times = np.empty(k + 1, dtype=np.int64)
         times[0] = nxt
         np.cumsum(per, out=times[1:])

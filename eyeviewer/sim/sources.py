@@ -241,9 +241,12 @@ def read_script(path: str | Path) -> list[LookPoint]:
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8-sig")   # a BOM is not part of the first row
     except OSError as e:
         raise SourceError(f"cannot read script file {path}: {e.strerror or e}") from None
+    except UnicodeDecodeError:
+        raise SourceError(f"script file {path} is not UTF-8 text "
+                          f"(x_deg,y_deg[,duration_s] rows)") from None
     points: list[LookPoint] = []
     rows: Iterable[list[str]] = csv.reader(text.splitlines())
     for lineno, row in enumerate(rows, start=1):

@@ -71,6 +71,10 @@ def test_simulate_csv(tmp_path):
     (["--preset", "missing.toml"], "--preset missing.toml: cannot read"),
     (["--format", "xls"], "invalid choice: 'xls'"),
     (["--source", "interactive"], "needs the viewer"),
+    (["--seed", "-1"], "--seed: -1 is out of range; allowed: 0 to"),
+    (["--seed", "x"], "--seed: 'x' is not a whole number"),
+    (["--rate", "2000"], "sampling.period_sd_ms = 0.5 is too large"),
+    (["--duration", "604800"], "allowed: up to 50 M in one run"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, args, needle):
     out = tmp_path / "never"
@@ -126,3 +130,31 @@ def test_failure_while_writing_leaves_no_partial_files(tmp_path, monkeypatch):
     (existing / "mine.txt").write_text("keep")
     assert main(["simulate", "--duration", "1", "--out", str(existing)]) == 2
     assert sorted(p.name for p in existing.iterdir()) == ["mine.txt"]
+
+
+@pytest.mark.parametrize("content,needle", [
+    (b"\xff\xfe\x00garbage", "not a UTF-8 text"),
+    (b"[jitter]\nalpha = 1" + b"0" * 400 + b"\n", "jitter.alpha"),
+])
+def test_unreadable_preset_content(tmp_path, content, needle):
+    f = tmp_path / "p.toml"
+    f.write_bytes(content)
+    code, _, err = run_cli("simulate", "--duration", "1", "--out", str(tmp_path / "o"),
+                           "--preset", str(f))
+    assert code == 2 and needle in err and len(err.strip().splitlines()) == 1
+    assert "Traceback" not in err
+
+
+def test_binary_script_file(tmp_path):
+    f = tmp_path / "s.csv"
+    f.write_bytes(b"\xff\xfe\x00\x01")
+    code, _, err = run_cli("simulate", "--duration", "1", "--out", str(tmp_path / "o"),
+                           "--source", f"script:{f}")
+    assert code == 2 and "not UTF-8 text" in err and "Traceback" not in err
+
+
+def test_script_with_a_byte_order_mark(tmp_path):
+    from eyeviewer.sim.sources import read_script
+    f = tmp_path / "s.csv"
+    f.write_bytes("\ufeff1,2\n5,5\n".encode("utf-8"))
+    assert [(p.x_deg, p.y_deg) for p in read_script(f)] == [(1.0, 2.0), (5.0, 5.0)]

@@ -31,18 +31,18 @@ def test_sampling_periods_mean_and_sd(rate):
 
 
 def test_sampling_periods_at_1khz_follow_the_clipped_normal():
-    """At 1 kHz, 3.6 % of N(1, 0.5) ms periods fall below h = 0.1 ms and are clipped
-    to h; the moments are those of max(X, h), computed analytically."""
+    """At 1 kHz, 2.3 % of N(1, 0.5) ms periods fall below zero and are clipped to
+    1 ns; the moments are those of max(X, 1 ns), computed analytically."""
     rec = _still(600.0, quiet())
     per = np.diff(rec.samples["t_ns"]) * 1e-6
-    mu, sd, m = 1.0, 0.5, 0.1
+    mu, sd, m = 1.0, 0.5, 1e-6
     a = (m - mu) / sd
     mean = m * norm.cdf(a) + mu * (1 - norm.cdf(a)) + sd * norm.pdf(a)
     ex2 = (m * m * norm.cdf(a) + (mu * mu + sd * sd) * (1 - norm.cdf(a))
            + sd * (mu + m) * norm.pdf(a))
     sd_c = math.sqrt(ex2 - mean ** 2)
     n = per.size
-    assert per.min() >= m - 1e-9
+    assert per.min() >= m - 1e-12
     assert abs(per.mean() - mean) < 5 * sd_c / math.sqrt(n)
     assert abs(per.std() - sd_c) < 5 * sd_c / math.sqrt(2 * n)
     assert abs(mean - 1.0) > 5 * sd_c / math.sqrt(n)   # the clipping is visible at this n
@@ -166,3 +166,40 @@ def test_pupil_unrest_in_physiological_range():
     assert d.std() > 0.1
     assert np.all(simulate(5.0, params=p.replace(**{"pupil.unrest": False}),
                            rate_hz=100).to_columns()["pupil_size"] == 4.0)
+
+
+def test_sampling_sd_too_large_for_the_rate_is_refused():
+    from eyeviewer.sim import ParamError
+    with pytest.raises(ParamError, match="sampling.period_sd_ms = 0.5 is too large"):
+        Params().replace(**{"sampling.rate_hz": 2000.0})
+    Params().replace(**{"sampling.rate_hz": 2000.0, "sampling.period_sd_ms": 0.05})
+
+
+def test_jitter_variance_does_not_depend_on_sampling_phase():
+    """The noise is held between its 1 kHz grid points: samples on the grid
+    (period SD 0) and samples at jittered times see the same variance.
+    400 s at 250 Hz; both runs use the same jitter stream, so the difference
+    between the two variances is far below the sampling error of either."""
+    p0 = quiet(**{"jitter.enabled": True, "sampling.rate_hz": 250.0,
+                  "sampling.period_sd_ms": 0.0})
+    p1 = p0.replace(**{"sampling.period_sd_ms": 0.5})
+    v0 = _still(400.0, p0, seed=3).to_columns()["x_clean"].var()
+    v1 = _still(400.0, p1, seed=3).to_columns()["x_clean"].var()
+    assert v1 == pytest.approx(v0, rel=0.05)
+
+
+def test_noise_starts_in_its_stationary_state():
+    """Pupil unrest at t = 0 across 300 seeds has the stationary variance.
+
+    Started from rest, the slowest pole (f_lo = 0.0035 Hz, time constant 45 s)
+    would leave the first seconds at a fraction of it.  The reference is the
+    same processes' values 300 s in; the sample variance of 300 values has a
+    relative SD of sqrt(2/300) = 8 %, so 5 SD of the difference of two is 58 %."""
+    p = Params().replace(**{"blink.enabled": False, "sampling.rate_hz": 10.0})
+    first, late = [], []
+    for seed in range(300):
+        sim = Simulator(p, seed=seed, source=SequenceSource([LookPoint(0, 0)]))
+        first.append(sim.state().pupil_mm)
+        late.append(sim.advance(300.0).pupil_mm)
+    v0, v1 = np.var(first), np.var(late)
+    assert abs(v0 / v1 - 1) < 5 * math.sqrt(2 / 300) * math.sqrt(2)

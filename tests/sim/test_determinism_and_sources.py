@@ -162,3 +162,40 @@ def test_streaming_memory_is_bounded():
         sim.advance(1.0)
         sim.pop_samples()
     assert sim._jx._len < (1 << 21) + 1100
+
+
+def test_target_on_a_scripted_source_switches_with_the_latency():
+    """Dragging while a non-interactive source runs: the saccade follows after
+    fixation.latency_s, not after the fixation the old source had drawn."""
+    sim = Simulator(quiet(), seed=0)
+    sim.advance(0.05)
+    t = sim.time_s
+    sim.set_target(10.0, -5.0)
+    for _ in range(1000):
+        st = sim.advance(0.001)
+        if st.label == "saccade":
+            break
+    assert st.t_s - t == pytest.approx(0.2, abs=0.0011)
+    with pytest.raises(ValueError, match="finite"):
+        sim.set_target(float("nan"), 0.0)
+
+
+def test_batch_equals_streaming_with_live_calls():
+    """The same live parameter changes at the same times give the same samples,
+    whatever the frame pattern (here 60 Hz frames and 123 ms steps)."""
+    def run(step):
+        sim = Simulator(seed=8)
+        blocks, changed = [], False
+        while sim.time_s < 30.0:
+            if not changed and sim.time_s + step >= 10.0:
+                sim.advance_to_ns(10 * 1_000_000_000)      # the change happens at 10 s
+                sim.set_params(sim.params.replace(**{"jitter.alpha": 1.2,
+                                                     "pupil.f0_hz": 0.5}))
+                changed = True
+            sim.advance(min(step, 30.0 - sim.time_s))
+            blocks.append(sim.pop_samples())
+        return type(blocks[0]).concat(blocks).to_columns()
+    a, b = run(1 / 60), run(0.123)
+    n = min(len(a["timestamp"]), len(b["timestamp"]))
+    assert n > 29_000
+    _cols_equal(a, b, n)
