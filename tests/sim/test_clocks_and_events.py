@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from _util import quiet
+from _util import filtered_noise_var_and_se, quiet
 from scipy.stats import norm, truncnorm
 
 from eyeviewer.sim import LookPoint, Params, Simulator, simulate
@@ -203,3 +203,22 @@ def test_noise_starts_in_its_stationary_state():
         late.append(sim.advance(300.0).pupil_mm)
     v0, v1 = np.var(first), np.var(late)
     assert abs(v0 / v1 - 1) < 5 * math.sqrt(2 / 300) * math.sqrt(2)
+
+
+def test_pupil_unrest_amplitude_matches_the_filter():
+    """Pupil diameter SD = d0 * a * SD(P(1.6, 0.35)) over 2 h at 1 kHz.
+
+    SD(P) and the SE of a sample variance of this strongly correlated process
+    come from the filter response (Parseval); 5 SE.  Clipping to 2-8 mm is
+    negligible at a = 0.25 (the diameter stays within 4 +- 1 mm)."""
+    from eyeviewer.sim.noise import tilt_filter_sos
+    from eyeviewer.sim.params import jitter_band_hz
+    p = Params().replace(**{"blink.enabled": False, "jitter.enabled": False,
+                            "sampling.period_sd_ms": 0.0})
+    d = _still(7200.0, p, seed=4).to_columns()["pupil_size"]
+    lo, hi = jitter_band_hz(0.35, 1000.0, None, None)
+    var, se = filtered_noise_var_and_se(tilt_filter_sos(1.6, 0.35, 1000.0, lo, hi), d.size, 1000.0)
+    expected = (4.0 * 0.25) ** 2 * var
+    assert d.min() > 2.0 and d.max() < 8.0
+    assert abs(d.var() - expected) < 5 * (4.0 * 0.25) ** 2 * se
+    assert abs(d.var() - 0.1 * expected) > 5 * (4.0 * 0.25) ** 2 * se   # it can tell 10x

@@ -8,6 +8,8 @@ import scipy.signal as ss
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from _util import filtered_noise_var_and_se
+
 from eyeviewer.sim.noise import NoiseProcess, tilt_filter_sos
 from eyeviewer.sim.params import jitter_band_hz
 
@@ -22,6 +24,8 @@ def _sos(alpha, f0, fs=FS):
 @settings(max_examples=60, deadline=None)
 @given(st.floats(0.05, 2.0), st.floats(0.05, 4.0))
 def test_unity_gain_at_f0(alpha, f0):
+    """The design's normalisation holds over the parameter space (a regression
+    check of the design; test_measured_gain_at_f0_is_one checks the filter as run)."""
     sos, _, _ = _sos(alpha, f0)
     _, h = ss.sosfreqz(sos, worN=[f0], fs=FS)
     assert abs(h[0]) == pytest.approx(1.0, abs=1e-9)
@@ -111,21 +115,6 @@ def test_chunking_does_not_change_values():
     np.testing.assert_array_equal(b.grid(50_000), ya)
 
 
-def _theory_var_and_se(sos, n):
-    """Variance of the filtered unit noise, and the SE of a sample variance of n values.
-
-    Var = mean |H|^2 over [0, fs/2]; for a Gaussian process
-    Var(s^2) ~ (2 / n) sum_tau gamma(tau)^2 = (2 / n) mean |H|^4 (Parseval).
-    The effective sample size of a 1/f process is small, hence the second term.
-    """
-    f = np.linspace(0, FS / 2, 2 ** 21)
-    _, h = ss.sosfreqz(sos, worN=f, fs=FS)
-    p = np.abs(h) ** 2
-    var = p.mean()
-    se = math.sqrt(2.0 / n * (p ** 2).mean())
-    return var, se
-
-
 def test_jitter_is_stationary_and_bounded_over_an_hour():
     """No random-walk drift: over 1 h of 1 kHz jitter, every 6-minute block has the
     variance the filter predicts (within 5 SE of a block's sample variance), and no
@@ -134,7 +123,7 @@ def test_jitter_is_stationary_and_bounded_over_an_hour():
     proc = NoiseProcess(sos, FS, np.random.default_rng(21))
     y = proc.grid(int(3600 * FS))
     blocks = y.reshape(10, -1)
-    var, se = _theory_var_and_se(sos, blocks.shape[1])
+    var, se = filtered_noise_var_and_se(sos, blocks.shape[1], FS)
     for b in blocks:
         assert abs(b.var() - var) < 5 * se
     assert np.abs(y).max() < 7 * math.sqrt(var)
