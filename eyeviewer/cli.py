@@ -42,15 +42,12 @@ OPTION_PARAMS: dict[str, str] = {
 }
 
 
-def _number(option: str) -> Callable[[str], float]:
+def _number(text: str) -> float:
     """argparse type: a float (NaN and inf pass through to the range check)."""
-    def parse(text: str) -> float:
-        try:
-            return float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    parse.__name__ = "number"
-    return parse
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
 
 
 def _allowed(dotted: str) -> str:
@@ -62,20 +59,20 @@ def _allowed(dotted: str) -> str:
 def add_model_options(p: argparse.ArgumentParser) -> None:
     """The shared model options of every command (ARCHITECTURE.md)."""
     g = p.add_argument_group("model")
-    g.add_argument("--seed", type=_positive_int("--seed", 0, 2 ** 63 - 1), default=0,
+    g.add_argument("--seed", type=_int_range(0, 2 ** 63 - 1), default=0,
                    help="seed of every random stream (default 0)")
     g.add_argument("--preset", metavar="FILE.toml", help="parameters from a preset file")
     g.add_argument("--source", default=None, metavar="SPEC",
                    help="look points: " + " | ".join(SOURCE_NAMES))
-    g.add_argument("--alpha", type=_number("--alpha"),
+    g.add_argument("--alpha", type=_number,
                    help=f"jitter spectral exponent ({_allowed('jitter.alpha')})")
-    g.add_argument("--f0", type=_number("--f0"),
+    g.add_argument("--f0", type=_number,
                    help=f"jitter unity-gain frequency ({_allowed('jitter.f0_hz')})")
-    g.add_argument("--sigma", type=_number("--sigma"),
+    g.add_argument("--sigma", type=_number,
                    help=f"jitter white-noise SD ({_allowed('jitter.sigma_deg')})")
-    g.add_argument("--tracker-sigma", type=_number("--tracker-sigma"),
+    g.add_argument("--tracker-sigma", type=_number,
                    help=f"tracker noise SD ({_allowed('tracker.sigma_deg')})")
-    g.add_argument("--rate", type=_number("--rate"),
+    g.add_argument("--rate", type=_number,
                    help=f"sampling rate ({_allowed('sampling.rate_hz')})")
     g.add_argument("--jitter", action=argparse.BooleanOptionalAction, default=None,
                    help="fixational jitter on/off")
@@ -121,14 +118,15 @@ def model_from_args(args: argparse.Namespace, default_source: str = "random",
 
 
 def _duration(text: str) -> float:
-    v = _number("--duration")(text)
+    v = _number(text)
     if not (math.isfinite(v) and 0 < v <= 7 * 24 * 3600):
         raise argparse.ArgumentTypeError(
             f"{text} is out of range; allowed: more than 0 up to 604800 s")
     return v
 
 
-def _positive_int(option: str, lo: int = 1, hi: int = 10**9) -> Callable[[str], int]:
+def _int_range(lo: int = 1, hi: int = 10**9) -> Callable[[str], int]:
+    """argparse type: a whole number in [lo, hi]."""
     def parse(text: str) -> int:
         try:
             v = int(text)
@@ -222,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("export", help="video (MP4) or PNG frames rendered off-screen")
     p.add_argument("--duration", type=_duration, required=True, metavar="S", help="seconds")
     p.add_argument("--out", required=True, metavar="FILE.mp4|DIR/")
-    p.add_argument("--fps", type=_positive_int("--fps", 1, 240), default=30)
+    p.add_argument("--fps", type=_int_range(1, 240), default=30)
     p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH")
     p.add_argument("--gaze", action="store_true", help="also write the matching BIDS gaze data")
     p.add_argument("--single-eye", action="store_true", help="render one eye instead of a pair")
@@ -230,7 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("view", help="the interactive viewer (default command)")
-    p.add_argument("--frames", type=_positive_int("--frames"), default=None, metavar="N",
+    p.add_argument("--frames", type=_int_range(), default=None, metavar="N",
                    help="render N frames, then exit")
     p.add_argument("--screenshot", metavar="PNG", help="save a screenshot of the window at the end")
     p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH")
@@ -239,15 +237,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_view)
 
     p = sub.add_parser("stimuli", help="a perceptual-study stimulus set (videos + manifest)")
-    p.add_argument("--trials", type=_positive_int("--trials", 1, 100_000), required=True)
+    p.add_argument("--trials", type=_int_range(1, 100_000), required=True)
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--conditions", default="jitter,nojitter",
                    help="comma-separated conditions (default jitter,nojitter)")
     p.add_argument("--duration", type=_duration, default=5.0, metavar="S")
-    p.add_argument("--fps", type=_positive_int("--fps", 1, 240), default=30)
+    p.add_argument("--fps", type=_int_range(1, 240), default=30)
     p.add_argument("--size", type=_size, default=(640, 360), metavar="WxH")
     p.add_argument("--side-by-side", action="store_true", help="both conditions in one video")
-    p.add_argument("--workers", type=_positive_int("--workers", 1, 64), default=None)
+    p.add_argument("--workers", type=_int_range(1, 64), default=None)
     p.add_argument("--overwrite", action="store_true", help="redo trials already complete")
     add_model_options(p)
     p.set_defaults(func=cmd_stimuli)
