@@ -205,7 +205,7 @@ class Simulator:
 
         Jitter and pupil filters are swapped with their state warmed up on the
         recent white noise (no restart transient); sigma, gains, toggles,
-        tracker noise and the sampling rate apply at once; saccade, fixation and
+        tracker noise apply at once, the sampling rate from the next sample period on; saccade, fixation and
         blink parameters apply from the next event on.  ``clock.noise_rate_hz``
         cannot change while running (it defines the noise grid): reset instead.
         """
