@@ -204,9 +204,9 @@ class Simulator:
         """Change the model while running; takes effect from the current instant.
 
         Jitter and pupil filters are swapped with their state warmed up on the
-        recent white noise (no restart transient); sigma, gains, toggles,
-        tracker noise apply at once, the sampling rate from the next sample period on; saccade, fixation and
-        blink parameters apply from the next event on.  ``clock.noise_rate_hz``
+        recent white noise (no restart transient); sigma, gains, toggles and
+        tracker noise apply at once, the sampling rate from the next sample
+        period on; saccade, fixation and blink parameters from the next event on.  ``clock.noise_rate_hz``
         cannot change while running (it defines the noise grid): reset instead.
         """
         old = self._params
