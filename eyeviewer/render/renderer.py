@@ -280,6 +280,8 @@ class EyeRenderer:
         a texel-for-texel copy pass (any offset, any target).
         """
         if not target.glo:
+            # the window's own framebuffer: measured under Xvfb, the copy pass is
+            # no faster there than drawing the far skin (12.4 vs 12.0 ms a frame)
             return None
         size = (int(vp[2]), int(vp[3]))
         if self._far.get("size") != size:
