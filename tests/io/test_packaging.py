@@ -33,3 +33,39 @@ def test_wheel_contains_shaders_assets_and_py_typed(tmp_path):
     assert "eyeviewer/_data/assets/presets/chapter.toml" in names
     assert "eyeviewer/py.typed" in names
     assert "eyeviewer/sim/simulator.py" in names
+
+
+def test_every_third_party_import_is_a_declared_dependency():
+    """Each module eyeviewer imports (at any depth) comes from a distribution named
+    in pyproject's dependencies, so a plain `pip install .` has it (pillow once came
+    in only through the test extras)."""
+    import ast
+    import importlib.metadata as md
+    import re
+    import sys as _sys
+
+    if not (ROOT / "pyproject.toml").exists():
+        import pytest
+        pytest.skip("not run from a checkout")
+    text = (ROOT / "pyproject.toml").read_text()
+    deps_block = text.split("dependencies = [", 1)[1].split("]", 1)[0]
+    declared = {re.split(r"[<>=;\[ ]", d.strip().strip('",'))[0].lower().replace("_", "-")
+                for d in deps_block.splitlines() if d.strip().strip('",')}
+    dist_of = md.packages_distributions()
+    std = set(_sys.stdlib_module_names)
+    missing = {}
+    for path in (ROOT / "eyeviewer").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names = [node.module]
+            for name in names:
+                top = name.split(".")[0]
+                if top in std or top == "eyeviewer":
+                    continue
+                dists = {d.lower().replace("_", "-") for d in dist_of.get(top, [top])}
+                if not dists & declared:
+                    missing.setdefault(top, set()).add(str(path.relative_to(ROOT)))
+    assert not missing, f"imported but not declared in pyproject dependencies: {missing}"
