@@ -224,6 +224,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH")
     p.add_argument("--gaze", action="store_true", help="also write the matching BIDS gaze data")
     p.add_argument("--single-eye", action="store_true", help="render one eye instead of a pair")
+    p.add_argument("--look-point", action="store_true",
+                   help="draw the look point as a dot (off by default: a clean video)")
     add_model_options(p)
     p.set_defaults(func=cmd_export)
 

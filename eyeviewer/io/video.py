@@ -228,13 +228,14 @@ def run_export(args: Any, params: Any, source: Any) -> int:
         return _fail(f"cannot create an off-screen OpenGL context (EGL): {e}")
 
     keep_samples = bool(getattr(args, "gaze", False))
+    show_dot = bool(getattr(args, "look_point", False))
 
     def frames() -> Iterator[NDArray[np.uint8]]:
         for state in iter_states(sim, n, fps):
             block = sim.pop_samples()          # popped every frame: memory stays flat
             if keep_samples:
                 blocks.append(block)
-            yield renderer.render(state)
+            yield renderer.render(state, show_look_point=show_dot)
 
     from tqdm import tqdm
     bar = tqdm(total=n, unit="frame", desc="export", disable=not sys.stderr.isatty(),

@@ -18,12 +18,13 @@ pytestmark = pytest.mark.gl
 SIZE = (160, 90)
 
 
-def reference_frames(n: int, fps: int, seed: int) -> list[np.ndarray]:
-    """The frames export should produce, rendered directly."""
+def reference_frames(n: int, fps: int, seed: int, dot: bool = False) -> list[np.ndarray]:
+    """The frames export should produce, rendered directly (look point dot only
+    with --look-point)."""
     from eyeviewer.render import OffscreenRenderer
     sim = Simulator(Params(), seed=seed)
     with OffscreenRenderer(SIZE) as r:
-        return [r.render(s) for s in video.iter_states(sim, n, fps)]
+        return [r.render(s, show_look_point=dot) for s in video.iter_states(sim, n, fps)]
 
 
 def test_export_png_sequence_matches_direct_render(tmp_path: Path, ctx: Any) -> None:
@@ -40,6 +41,14 @@ def test_export_png_sequence_matches_direct_render(tmp_path: Path, ctx: Any) -> 
         assert img.shape == (90, 160, 3)
         assert np.array_equal(img, ref), name
     assert not any(p.name.startswith(".") for p in out.iterdir())
+
+    dots = tmp_path / "dots"
+    assert main(["export", "--duration", "0.2", "--fps", "10", "--size", "160x90",
+                 "--seed", "3", "--source", "random", "--look-point", "--out", f"{dots}/"]) == 0
+    want = reference_frames(2, 10, seed=3, dot=True)
+    got = [np.asarray(Image.open(dots / f"frame_{k:06d}.png").convert("RGB")) for k in range(2)]
+    assert all(np.array_equal(g, w) for g, w in zip(got, want))
+    assert not np.array_equal(got[0], reference_frames(1, 10, seed=3)[0])   # the dot shows
 
 
 def test_export_mp4_decodes_back(tmp_path: Path, ctx: Any) -> None:
