@@ -71,10 +71,28 @@ class EyeState:
     label: str
 
 
-def _settle(f_lo_hz: float, fs_hz: float) -> int:
-    """Grid values for a filter to reach its stationary state: five time constants
-    of its slowest pole, ``5 / (2 pi f_lo)`` (state left: e^-5 = 0.7 %)."""
-    return int(math.ceil(5.0 / (2.0 * math.pi * f_lo_hz) * fs_hz))
+def _noise_filter(alpha: float, f0_hz: float, fs_hz: float, f_lo_hz: float | None,
+                  f_hi_hz: float | None) -> tuple[NDArray[np.float64] | None, int]:
+    """The 1/f^alpha filter (None: white, alpha = 0) and its settling length.
+
+    The settling length is the number of grid values for the filter to reach its
+    stationary state: five time constants of its slowest pole, ``5 / (2 pi f_lo)``
+    (state left: e^-5 = 0.7 %).
+    """
+    lo, hi = jitter_band_hz(f0_hz, fs_hz, f_lo_hz, f_hi_hz)
+    settle = int(math.ceil(5.0 / (2.0 * math.pi * lo) * fs_hz))
+    sos = None if alpha == 0.0 else tilt_filter_sos(alpha, f0_hz, fs_hz, lo, hi)
+    return sos, settle
+
+
+def _jitter_filter(p: Params) -> tuple[NDArray[np.float64] | None, int]:
+    j = p.jitter
+    return _noise_filter(j.alpha, j.f0_hz, p.clock.noise_rate_hz, j.f_lo_hz, j.f_hi_hz)
+
+
+def _pupil_filter(p: Params) -> tuple[NDArray[np.float64] | None, int]:
+    q = p.pupil
+    return _noise_filter(q.alpha, q.f0_hz, p.clock.noise_rate_hz, None, None)
 
 
 class _Buffered:
@@ -156,11 +174,11 @@ class Simulator:
         ss = np.random.SeedSequence(self.seed).spawn(len(STREAMS))
         self._rng = {name: np.random.Generator(np.random.PCG64(s)) for name, s in zip(STREAMS, ss)}
         fs = p.clock.noise_rate_hz
-        jlo = jitter_band_hz(p.jitter.f0_hz, fs, p.jitter.f_lo_hz, p.jitter.f_hi_hz)[0]
-        plo = jitter_band_hz(p.pupil.f0_hz, fs, None, None)[0]
-        self._jx = NoiseProcess(self._jitter_sos(p), fs, self._rng["jitter_x"], _settle(jlo, fs))
-        self._jy = NoiseProcess(self._jitter_sos(p), fs, self._rng["jitter_y"], _settle(jlo, fs))
-        self._pupil = NoiseProcess(self._pupil_sos(p), fs, self._rng["pupil"], _settle(plo, fs))
+        jsos, jsettle = _jitter_filter(p)
+        psos, psettle = _pupil_filter(p)
+        self._jx = NoiseProcess(jsos, fs, self._rng["jitter_x"], jsettle)
+        self._jy = NoiseProcess(jsos, fs, self._rng["jitter_y"], jsettle)
+        self._pupil = NoiseProcess(psos, fs, self._rng["pupil"], psettle)
         self._periods = _Buffered(self._rng["period"])
         self._tracker = _Buffered(self._rng["tracker"])
         self._t_ns = 0
@@ -184,30 +202,15 @@ class Simulator:
     def time_s(self) -> float:
         return self._t_ns / NS
 
-    @staticmethod
-    def _jitter_sos(p: Params) -> NDArray[np.float64] | None:
-        j, fs = p.jitter, p.clock.noise_rate_hz
-        if j.alpha == 0.0:
-            return None
-        lo, hi = jitter_band_hz(j.f0_hz, fs, j.f_lo_hz, j.f_hi_hz)
-        return tilt_filter_sos(j.alpha, j.f0_hz, fs, lo, hi)
-
-    @staticmethod
-    def _pupil_sos(p: Params) -> NDArray[np.float64] | None:
-        q, fs = p.pupil, p.clock.noise_rate_hz
-        if q.alpha == 0.0:
-            return None
-        lo, hi = jitter_band_hz(q.f0_hz, fs, None, None)
-        return tilt_filter_sos(q.alpha, q.f0_hz, fs, lo, hi)
-
     def set_params(self, params: Params) -> None:
         """Change the model while running; takes effect from the current instant.
 
         Jitter and pupil filters are swapped with their state warmed up on the
         recent white noise (no restart transient); sigma, gains, toggles and
         tracker noise apply at once, the sampling rate from the next sample
-        period on; saccade, fixation and blink parameters from the next event on.  ``clock.noise_rate_hz``
-        cannot change while running (it defines the noise grid): reset instead.
+        period on; saccade, fixation and blink parameters from the next event on.
+        ``clock.noise_rate_hz`` cannot change while running (it defines the noise
+        grid): reset instead.
         """
         old = self._params
         if params.clock.noise_rate_hz != old.clock.noise_rate_hz:
@@ -216,10 +219,11 @@ class Simulator:
         self._params = params
         jkeys = ("alpha", "f0_hz", "f_lo_hz", "f_hi_hz")
         if any(getattr(params.jitter, k) != getattr(old.jitter, k) for k in jkeys):
-            self._jx.set_filter(self._jitter_sos(params))
-            self._jy.set_filter(self._jitter_sos(params))
+            sos = _jitter_filter(params)[0]
+            self._jx.set_filter(sos)
+            self._jy.set_filter(sos)
         if (params.pupil.alpha, params.pupil.f0_hz) != (old.pupil.alpha, old.pupil.f0_hz):
-            self._pupil.set_filter(self._pupil_sos(params))
+            self._pupil.set_filter(_pupil_filter(params)[0])
 
     def set_source(self, source: LookPointSource) -> None:
         """Switch the look point source; the next look point comes from it."""
