@@ -328,9 +328,8 @@ def _run_trial(job: dict[str, Any]) -> tuple[int, str | None]:
 
 def _render_trial(job: dict[str, Any], prog: _Progress) -> None:
     from ..sim import Simulator
-    from ..sim.recording import NS, SampleBlock
     from .gaze import write_gaze
-    from .video import export_frames, frame_count, iter_states
+    from .video import export_frames, frame_count, gaze_recording, iter_states
     fps, duration = job["fps"], job["duration_s"]
     n = frame_count(duration, fps)
     w, h = job["size"]
@@ -359,11 +358,8 @@ def _render_trial(job: dict[str, Any], prog: _Progress) -> None:
         r = _renderer(job["renderer"], (w, h), dist)
         for i, c in enumerate(conds):
             export_frames(run(i, r), Path(c["video"]), "mp4", (w, h), fps, n, progress=prog)
-    end_ns = int(round(duration * NS))
     for i, c in enumerate(conds):
-        sims[i].advance_to_ns(end_ns)
-        blocks[i].append(sims[i].pop_samples())
-        rec = sims[i].recording(SampleBlock.concat(blocks[i]), duration)
+        rec = gaze_recording(sims[i], blocks[i], duration)
         write_gaze(rec, Path(c["gaze_dir"]), fmt="bids", subject=job["subject"])
     with atomic_file(Path(job["marker"])) as tmp:
         tmp.write_text(json.dumps(job["marker_content"]) + "\n")

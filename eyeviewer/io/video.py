@@ -155,6 +155,14 @@ def iter_states(sim: Any, n_frames: int, fps: int) -> Iterator[Any]:
         yield sim.advance_to_ns(round(k * 1e9 / fps))
 
 
+def gaze_recording(sim: Any, blocks: list[Any], duration_s: float) -> Any:
+    """The Recording of a streamed run: ``blocks`` popped frame by frame, plus the
+    samples up to ``duration_s`` (after the last frame)."""
+    from ..sim.recording import SampleBlock
+    sim.advance_to_ns(round(duration_s * 1e9))
+    return sim.recording(SampleBlock.concat([*blocks, sim.pop_samples()]), duration_s)
+
+
 def export_frames(frames: Iterator[NDArray[np.uint8]], out: Path, kind: str,
                   size: tuple[int, int], fps: int, n_frames: int,
                   progress: Any = None) -> None:
@@ -199,7 +207,6 @@ def _fail(message: str) -> int:
 def run_export(args: Any, params: Any, source: Any) -> int:
     """The ``export`` command.  Returns the exit status (2 for bad output paths)."""
     from ..sim import Simulator
-    from ..sim.recording import SampleBlock
     out_text = str(args.out)
     try:
         kind = output_kind(out_text)
@@ -258,9 +265,7 @@ def run_export(args: Any, params: Any, source: Any) -> int:
     written = [out]
     if keep_samples:
         from .gaze import write_gaze
-        sim.advance_to_ns(round(duration_s * 1e9))
-        blocks.append(sim.pop_samples())
-        rec = sim.recording(SampleBlock.concat(blocks), duration_s)
+        rec = gaze_recording(sim, blocks, duration_s)
         folder = out if kind == "png" else (out.parent if str(out.parent) else Path("."))
         try:
             written += list(write_gaze(rec, folder, fmt="bids"))
