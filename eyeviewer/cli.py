@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any, Callable, NoReturn, Sequence
 
-from .sim.params import ParamError, Params, field_info
+from .sim.params import ParamError, Params, field_info, in_range
 from .sim.sources import SOURCE_NAMES, LookPointSource, SourceError, make_source
 
 
@@ -100,8 +100,8 @@ def model_from_args(args: argparse.Namespace, default_source: str = "random",
         if value is None:
             continue
         flag = "--" + opt.replace("_", "-")
-        lo, hi = field_info(dotted).get("range", (None, None))
-        if lo is not None and not (math.isfinite(value) and lo <= value <= hi):
+        rng = field_info(dotted).get("range")
+        if rng is not None and not in_range(value, *rng):
             raise CLIError(f"{flag} {value:g} is out of range; allowed: {_allowed(dotted)}")
         try:
             params = params.replace(**{dotted: value})

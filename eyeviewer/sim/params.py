@@ -36,6 +36,14 @@ def _fmt(v: float) -> str:
     return f"{v:g}"
 
 
+def in_range(v: float, lo: float, hi: float) -> bool:
+    """``v`` is finite and in [lo, hi] (an int too large for a float is not)."""
+    try:
+        return math.isfinite(v) and lo <= v <= hi
+    except OverflowError:
+        return False
+
+
 class _Group:
     """Mixin: validation of numeric and boolean fields from their metadata."""
 
@@ -56,11 +64,7 @@ class _Group:
                 raise ParamError(f"{name} = {v!r} is not a number; allowed: "
                                  f"{_fmt(md['range'][0])} to {_fmt(md['range'][1])} {md['unit']}")
             lo, hi = md["range"]
-            try:
-                ok = math.isfinite(v) and lo <= v <= hi
-            except OverflowError:        # an int too large for a float
-                ok = False
-            if not ok:
+            if not in_range(v, lo, hi):
                 raise ParamError(f"{name} = {v!r} is out of range; allowed: "
                                  f"{_fmt(lo)} to {_fmt(hi)} {md['unit']}".rstrip())
             if md.get("integer") and float(v) != int(v):
