@@ -125,11 +125,16 @@ class NoiseProcess:
         self._w[self._len:need] = w
         self._len = need
 
-    def trim(self, keep_from_index: int) -> None:
-        """Forget grid values before ``keep_from_index`` (streaming memory bound)."""
+    def trim(self, t_ns: int) -> None:
+        """Forget grid values before time ``t_ns`` (int ns; streaming memory bound).
+
+        Nothing before ``t_ns`` may be asked for afterwards; the last ``settle``
+        white values are always kept for :meth:`set_filter`.
+        """
         if self._len < self._TRIM_AT:
             return
-        drop = min(keep_from_index - self._base, self._len - self._history)
+        keep_from = int(self.grid_index(np.array([t_ns]), self.fs_hz)[0])
+        drop = min(keep_from - self._base, self._len - self._history)
         if drop > 0:
             keep = self._len - drop
             self._y[:keep] = self._y[drop:self._len]

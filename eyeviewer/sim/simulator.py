@@ -497,11 +497,11 @@ class Simulator:
                 out[k][pos:pos + m] = ev[k]
             pos += m
             for proc in (self._jx, self._jy, self._pupil):
-                proc.trim(int(int(ts[-1]) * proc.fs_hz / NS) - 16)
+                proc.trim(int(ts[-1]))
         if out is not None:
             self._pending.append(SampleBlock({k: v[:pos] for k, v in out.items()}))
         for proc in (self._jx, self._jy, self._pupil):
-            proc.trim(int(self._t_ns * proc.fs_hz / NS) - 16)
+            proc.trim(self._t_ns)
         return self.state()
 
     def pop_samples(self) -> SampleBlock:

@@ -199,3 +199,22 @@ def test_batch_equals_streaming_with_live_calls():
     n = min(len(a["timestamp"]), len(b["timestamp"]))
     assert n > 29_000
     _cols_equal(a, b, n)
+
+
+def test_batch_equals_streaming_across_noise_trims():
+    """700 s at 250 Hz: long enough that streaming trims its noise buffers (they
+    are trimmed from 524 288 values on), and still bit-identical to one batch."""
+    from eyeviewer.sim.recording import SampleBlock
+    p = Params().replace(**{"sampling.rate_hz": 250.0})
+    batch = simulate(700.0, params=p, seed=3).to_columns()
+    sim = Simulator(p, seed=3)
+    rng = np.random.default_rng(1)
+    blocks = []
+    while sim.time_s < 700.0:
+        sim.advance(min(float(rng.uniform(0, 0.3)), 700.0 - sim.time_s))
+        blocks.append(sim.pop_samples())
+    assert sim._jx._base > 0                      # the trim did happen
+    stream = SampleBlock.concat(blocks).to_columns()
+    n = min(len(batch["timestamp"]), len(stream["timestamp"]))
+    assert n > 174_000
+    _cols_equal(batch, stream, n)
