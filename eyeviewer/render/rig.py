@@ -21,6 +21,8 @@ import numpy as np
 import pyrr
 from numpy.typing import NDArray
 
+from ..sim.geometry import deg_to_plane
+
 #: interpupillary distance (m), adult mean
 IPD_M = 0.063
 #: primary gaze direction in the head frame
@@ -37,10 +39,10 @@ def eye_centres_m(eyes: int = 2) -> NDArray[np.float64]:
 
 
 def look_point_m(x_deg: float, y_deg: float, plane_distance_m: float) -> NDArray[np.float64]:
-    """The plane point ``(3,)`` (m) named by a cyclopean gaze in degrees."""
-    return np.array([plane_distance_m * math.tan(math.radians(x_deg)),
-                     plane_distance_m * math.tan(math.radians(y_deg)),
-                     plane_distance_m])
+    """The plane point ``(3,)`` (m) named by a cyclopean gaze in degrees
+    (the one deg -> plane mapping, :func:`eyeviewer.sim.geometry.deg_to_plane`)."""
+    x_m, y_m = deg_to_plane(x_deg, y_deg, plane_distance_m)
+    return np.array([float(x_m), float(y_m), plane_distance_m])
 
 
 def listing_quaternion(direction: NDArray[np.float64]) -> NDArray[np.float64]:
