@@ -50,7 +50,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..sim.geometry import amplitude_deg, deg_to_plane
+from ..sim import geometry
+from ..sim.geometry import amplitude_deg
 from ..sim.recording import NS, Recording
 from .atomic import atomic_file
 
@@ -73,9 +74,9 @@ _END = {"fixation": "EFIX", "saccade": "ESACC", "blink": "EBLINK"}
 def deg_to_pixels(x_deg: NDArray[np.float64], y_deg: NDArray[np.float64], screen: Screen,
                   distance_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Gaze (deg, +y up) -> screen pixels (origin top left, +y down); see the module doc."""
-    xm, ym = deg_to_plane(x_deg, y_deg, distance_m)
-    return (screen.width_px / 2.0 + xm * screen.width_px / screen.width_m,
-            screen.height_px / 2.0 - ym * screen.height_px / screen.height_m)
+    return geometry.deg_to_pixels(x_deg, y_deg, screen_px=(screen.width_px, screen.height_px),
+                                  screen_m=(screen.width_m, screen.height_m),
+                                  distance_m=distance_m)
 
 
 def pixels_per_degree(screen: Screen, distance_m: float) -> tuple[float, float]:

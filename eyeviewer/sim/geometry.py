@@ -60,6 +60,17 @@ def amplitude_deg_scalar(x0: float, y0: float, x1: float, y1: float) -> float:
     return math.degrees(math.atan2(cross / (na * nb), dot / (na * nb)))
 
 
+def deg_to_pixels(x_deg: ArrayLike, y_deg: ArrayLike, *, screen_px: tuple[int, int],
+                  screen_m: tuple[float, float], distance_m: float
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Gaze angles (deg, y up) -> screen pixels (origin top-left, y down); the
+    inverse of :func:`pixels_to_deg`."""
+    w_px, h_px = screen_px
+    w_m, h_m = screen_m
+    xm, ym = deg_to_plane(x_deg, y_deg, distance_m)
+    return w_px / 2.0 + xm * (w_px / w_m), h_px / 2.0 - ym * (h_px / h_m)
+
+
 def pixels_to_deg(x_px: ArrayLike, y_px: ArrayLike, *, screen_px: tuple[int, int],
                   screen_m: tuple[float, float], distance_m: float
                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
