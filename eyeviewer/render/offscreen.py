@@ -78,6 +78,7 @@ class OffscreenRenderer:
         self.ctx = create_context()
         self._objs: list[Any] = []
         self.fbo = self._msaa = None
+        self._host: NDArray[np.uint8] | None = None   # the last image read back
         try:
             ctx = self.ctx
             w, h = self.size
@@ -100,12 +101,21 @@ class OffscreenRenderer:
                ids: bool = False) -> NDArray[np.uint8]:
         """Render ``state``; return ``(H, W, 3) uint8``, top row first."""
         target = self._msaa or self.fbo
-        self.renderer.render(state, target, show_look_point=show_look_point, ids=ids)
+        # this framebuffer is ours alone: the renderer may redraw only what changed
+        self.renderer.render(state, target, show_look_point=show_look_point, ids=ids,
+                             reuse=True)
         if self._msaa is not None:
             self.ctx.copy_framebuffer(self.fbo, self._msaa)
         if self.gil_free_wait and (finish := _egl_gl_finish()) is not None:
             finish()                      # our EGL context is current in this thread
-        return read_rgb(self.fbo)
+        w, h = self.size
+        x, y, dw, dh = self.renderer.last_dirty
+        if self._host is None or self._msaa is not None or (dw, dh) == (w, h):
+            self._host = read_rgb(self.fbo)
+        elif dw and dh:
+            # only the redrawn rectangle is read; the rest of the last image stands
+            self._host[h - (y + dh):h - y, x:x + dw] = read_rgb(self.fbo, (x, y, dw, dh))
+        return self._host.copy()
 
     def release(self) -> None:
         """Release the renderer, the framebuffers and the context (idempotent)."""

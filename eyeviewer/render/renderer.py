@@ -53,6 +53,23 @@ def release_framebuffer(fbo: Any) -> None:
     fbo.release()
 
 
+def _clip_rect(r: tuple[int, int, int, int], vp: Viewport) -> Viewport:
+    """Corners ``(x0, y0, x1, y1)`` clipped to ``vp`` -> ``(x, y, w, h)``."""
+    x0, y0 = max(int(r[0]), vp[0]), max(int(r[1]), vp[1])
+    x1, y1 = min(int(r[2]), vp[0] + vp[2]), min(int(r[3]), vp[1] + vp[3])
+    return (x0, y0, max(x1 - x0, 0), max(y1 - y0, 0))
+
+
+def _union(*rects: Viewport | None) -> Viewport:
+    """Bounding ``(x, y, w, h)`` of the non-empty rectangles given."""
+    rs = [r for r in rects if r is not None and r[2] > 0 and r[3] > 0]
+    if not rs:
+        return (0, 0, 0, 0)
+    x0, y0 = min(r[0] for r in rs), min(r[1] for r in rs)
+    x1, y1 = max(r[0] + r[2] for r in rs), max(r[1] + r[3] for r in rs)
+    return (x0, y0, x1 - x0, y1 - y0)
+
+
 def _multisampled(target: Any) -> bool:
     return any(getattr(a, "samples", 0) for a in target.color_attachments)
 
@@ -115,6 +132,7 @@ class EyeRenderer:
         self._skin_vbo = self._keep(ctx.buffer(sv.tobytes()))
         self._skin_vaos = []
         box, ring = meshes.split_fissure(sv, near, self.eyes)
+        self._box_points = sv[np.unique(box), :3].astype(np.float64)
         # far: static (cached per size); ring: near the eyes but out of the lids'
         # reach (cheap shader, drawn for its depth); box: the lids (lid shader)
         for prog, tris in ((self.programs["skin_far"], far), (self.programs["skin_far"], ring),
@@ -130,7 +148,11 @@ class EyeRenderer:
         self._tex_iris = self._texture(textures.iris_texture(), mipmaps=False, repeat_y=False)
         self._tex_sclera = self._texture(textures.sclera_texture(), mipmaps=False, repeat_y=False)
         self._centres_mm = rig.eye_centres_m(self.eyes) * 1000.0
-        self._far: dict[str, Any] = {}       # cached far skin, one target size
+        self._far: dict[str, Any] = {}       # cached static skin, one target size
+        self._eye_rects: dict[tuple[int, int], tuple[int, int, int, int]] = {}
+        #: ((target glo, viewport), dot rect) of the last frame drawn with reuse
+        self._drawn: tuple[Any, Viewport | None] | None = None
+        self.last_dirty: Viewport = (0, 0, 0, 0)
         common = {"u_cam": (0.0, 0.0, CAMERA_MM), "u_key_dir": _unit(KEY_DIR),
                   "u_fill_dir": _unit(FILL_DIR), "u_ids": 0,
                   "u_n_eyes": self.eyes,
@@ -171,7 +193,8 @@ class EyeRenderer:
         return tuple(int(v) for v in viewport)  # type: ignore[return-value]
 
     def render(self, state: Any, target: Any, viewport: Viewport | None = None, *,
-               show_look_point: bool = True, clear: bool = True, ids: bool = False) -> None:
+               show_look_point: bool = True, clear: bool = True, ids: bool = False,
+               reuse: bool = False) -> None:
         """Draw ``state`` into framebuffer ``target``.
 
         Parameters
@@ -185,17 +208,37 @@ class EyeRenderer:
         clear : clear colour and depth inside the viewport first.
         ids : flat id colours instead of shading (tests): pupil blue, iris red,
             sclera green, skin black, background as cleared.
+        reuse : the caller promises that nothing but this renderer has drawn
+            into ``target`` since this renderer's last frame there (an
+            off-screen target it owns).  Then, if that frame had the same
+            viewport, only the region that a state can change is redrawn
+            (:attr:`last_dirty`); the result is the same image.
         """
         ctx = self.ctx
         vp = self._viewport(target, viewport)
         self._fb_height = int(target.size[1])
         target.use()
-        ctx.viewport = vp
-        ctx.scissor = vp
-        if clear:
-            target.clear(*CLEAR_RGB, 1.0, depth=1.0, viewport=vp)
         vpm = self._viewproj(vp[2], vp[3])
         mvp = tuple(float(x) for x in vpm.T.ravel())    # column-major for GL
+        whole = (tuple(vp) == (0, 0, *(int(v) for v in target.size))
+                 and not _multisampled(target))
+        cache = None if ids else self._far_cache(target, vp, mvp)
+        key = (target.glo, tuple(vp))
+        dot = (self._dot_rect(state, vp) if show_look_point and not ids else None)
+        incremental = (reuse and cache is not None and whole and self._drawn is not None
+                       and self._drawn[0] == key)
+        if incremental:
+            # outside the eyes' region the target still holds the static skin
+            # (and maybe last frame's dot): restore and redraw only the union
+            rect = _union(self._eye_rect(vp, mvp), dot, self._drawn[1])
+        else:
+            rect = vp
+        self.last_dirty = rect
+        self._drawn = (key, dot) if (reuse and cache is not None and whole) else None
+        ctx.viewport = vp
+        ctx.scissor = rect
+        if clear and not (cache is not None and whole):
+            target.clear(*CLEAR_RGB, 1.0, depth=1.0, viewport=vp)
         ctx.enable(ctx.DEPTH_TEST)
         ctx.disable(ctx.CULL_FACE)
         ctx.disable(ctx.BLEND)
@@ -214,27 +257,26 @@ class EyeRenderer:
         self._tex_sclera.use(1)
         far_vao, ring_vao, box_vao = self._skin_vaos
         skin = self.programs["skin"]
-        cache = None if ids else self._far_cache(target, vp, mvp)
-        if cache is not None:
-            # the skin away from the eyes never changes: drawn once per size,
-            # then copied in (colour only; the depth stays cleared)
-            if tuple(vp) == (0, 0, *(int(v) for v in target.size)) and not _multisampled(target):
-                ctx.copy_framebuffer(target, cache)
-                target.use()
-                ctx.viewport = vp
-            else:                      # a sub-viewport (the viewer's eye view)
+        if cache is not None and whole:
+            # the skin away from the lids never changes: drawn once per size
+            # (colour and depth), then copied in (inside the scissor rectangle)
+            ctx.copy_framebuffer(target, cache)
+            target.use()
+            ctx.viewport = vp
+        else:
+            if cache is not None:       # a sub-viewport (the viewer's eye view)
                 ctx.disable(ctx.DEPTH_TEST)
                 self._far["color"].use(2)
                 self._set(self.programs["copy"], {"u_image": 2, "u_offset": (vp[0], vp[1])})
                 self._copy_vao.render(vertices=3)
                 ctx.enable(ctx.DEPTH_TEST)
-        else:
+            else:
+                self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
+                far_vao.render()
+            # opaque skin around the eyes first: its depth culls the hidden
+            # parts of the eyeballs before they are shaded
             self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
-            far_vao.render()
-        # opaque skin around the eyes first: its depth culls the hidden parts
-        # of the eyeballs before they are shaded
-        self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
-        ring_vao.render()
+            ring_vao.render()
         self._set(skin, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids), "u_pass": 0})
         box_vao.render()
 
@@ -254,11 +296,11 @@ class EyeRenderer:
         self._set(skin, {"u_pass": 1})
         box_vao.render()
 
-        if show_look_point and not ids:
+        if dot is not None:
             ctx.disable(ctx.DEPTH_TEST)
             px, py = self.look_point_to_pixel(state.target_x_deg, state.target_y_deg, vp,
                                               target_height=self._fb_height)
-            r_px = max(4.0, 0.011 * vp[2]) + 1.5
+            r_px = self._dot_radius(vp)
             gx = px - vp[0]
             gy = (self._fb_height - py) - vp[1]      # GL y inside the viewport
             self._set(self.programs["dot"], {
@@ -271,13 +313,49 @@ class EyeRenderer:
         ctx.disable(ctx.DEPTH_TEST)
         ctx.scissor = None
 
+    @staticmethod
+    def _dot_radius(vp: Viewport) -> float:
+        return max(4.0, 0.011 * vp[2]) + 1.5
+
+    def _dot_rect(self, state: Any, vp: Viewport) -> Viewport:
+        """GL-pixel rectangle that the look-point dot covers (its quad, plus a pixel)."""
+        px, py = self.look_point_to_pixel(state.target_x_deg, state.target_y_deg, vp,
+                                          target_height=self._fb_height)
+        gy = self._fb_height - py
+        r = self._dot_radius(vp) + 1.0
+        return _clip_rect((math.floor(px - r), math.floor(gy - r),
+                           math.ceil(px + r), math.ceil(gy + r)), vp)
+
+    def _eye_rect(self, vp: Viewport, mvp: tuple[float, ...]) -> Viewport:
+        """GL-pixel rectangle (inside ``vp``) holding everything a state can change:
+        the projection of the lid skin (the box around each fissure).
+
+        Outside it a frame is the static skin alone: the lid shell encloses each
+        eyeball in every rotation (:mod:`eyeviewer.render.meshes`), so an eye is
+        seen only through a fissure.  Made once per viewport size.
+        """
+        size = (int(vp[2]), int(vp[3]))
+        if size not in self._eye_rects:
+            p = self._box_points
+            m = np.asarray(mvp, np.float64).reshape(4, 4).T
+            h = np.c_[p, np.ones(len(p))] @ m.T
+            ndc = h[:, :2] / h[:, 3:4]
+            x = (ndc[:, 0] + 1.0) / 2.0 * size[0]
+            y = (ndc[:, 1] + 1.0) / 2.0 * size[1]
+            # two pixels of margin: rasterization rules and edge anti-aliasing
+            self._eye_rects[size] = (math.floor(x.min()) - 2, math.floor(y.min()) - 2,
+                                     math.ceil(x.max()) + 2, math.ceil(y.max()) + 2)
+        x0, y0, x1, y1 = self._eye_rects[size]
+        return _clip_rect((vp[0] + x0, vp[1] + y0, vp[0] + x1, vp[1] + y1), vp)
+
     def _far_cache(self, target: Any, vp: Viewport, mvp: tuple[float, ...]) -> Any | None:
-        """A framebuffer holding the static far skin for a viewport's size, or None.
+        """A framebuffer holding the static skin (far and ring, colour and depth)
+        for a viewport's size, or None.
 
         The view-projection depends only on the viewport's size, so the image is
         made once per size (released with the renderer) and copied in: with a
         framebuffer copy when the viewport covers a plain target whole, else with
-        a texel-for-texel copy pass (any offset, any target).
+        a texel-for-texel copy pass (any offset, any target; colour only).
         """
         if not target.glo:
             # the window's own framebuffer: measured under Xvfb, the copy pass is
@@ -290,6 +368,7 @@ class EyeRenderer:
                 if obj is not None:
                     self._res.remove(obj)
                     release_framebuffer(obj) if key == "fbo" else obj.release()
+            self._drawn = None
             ctx = self.ctx
             color = self._keep(ctx.texture(size, 4))
             color.filter = (ctx.NEAREST, ctx.NEAREST)
@@ -302,10 +381,10 @@ class EyeRenderer:
             ctx.enable(ctx.DEPTH_TEST)
             self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": 0})
             self._skin_vaos[0].render()
+            self._skin_vaos[1].render()
             self._far = {"size": size, "fbo": fbo, "color": color, "depth": depth}
             target.use()
             ctx.viewport = vp
-            ctx.scissor = vp
         return self._far["fbo"]
 
     # ------------------------------------------------------- look point <-> px

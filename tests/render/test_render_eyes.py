@@ -300,3 +300,50 @@ def test_renderer_rejects_bad_arguments(ctx: Any) -> None:
         EyeRenderer(ctx, eyes=3)
     with pytest.raises(ValueError, match="plane_distance_m"):
         EyeRenderer(ctx, plane_distance_m=0.0)
+
+
+def _incremental_sequence() -> list[EyeState]:
+    sim = Simulator(Params(), seed=1)
+    seq = [sim.state()] + [sim.advance_to_ns(k * 100_000_000) for k in range(1, 60)]
+    return seq + [state(x_deg=x, y_deg=y, lid_openness=o, lid_follow_deg=f, pupil_mm=p,
+                        target_x_deg=tx, target_y_deg=ty)
+                  for x, y, o, f, p, tx, ty in [
+                      (35, 0, 1, 0, 3, 19, 0), (-35, 25, 1, 14, 8, -19, 14),
+                      (0, -30, 1, -14, 2, 0, -14), (10, 10, 0, 0, 4, 5, 5),
+                      (0, 0, 0.3, 0, 4, 0, 0), (-20, -20, 0.6, -8, 9, 0, 0)]]
+
+
+def test_incremental_frames_equal_full_frames(ctx: Any) -> None:
+    """Redrawing only the region a state can change (``reuse=True``) gives the
+    very image of a full redraw, through saccades, blinks, extreme gaze and lid
+    follow, and a dot that appears, moves away from the eyes and disappears."""
+    size = (320, 180)
+    full, part = Target(ctx, size), Target(ctx, size)
+    dirty = []
+    try:
+        for i, s in enumerate(_incremental_sequence()):
+            dot = i % 5 in (1, 2)
+            want = full.render(s, show_look_point=dot)
+            got = part.render(s, show_look_point=dot, reuse=True)
+            dirty.append(part.renderer.last_dirty)
+            assert np.array_equal(got, want), f"frame {i} differs from a full redraw"
+        s = _incremental_sequence()[3]
+        assert np.array_equal(part.render(s, ids=True, reuse=True), full.ids(s))
+        assert np.array_equal(part.render(s, reuse=True), full.render(s))   # after ids
+    finally:
+        full.release()
+        part.release()
+    small = [d for d in dirty[1:] if d[2] * d[3] < 0.6 * size[0] * size[1]]
+    assert len(small) >= len(dirty) // 2, "the incremental path was not exercised"
+
+
+def test_offscreen_reads_back_only_what_changed(ctx: Any) -> None:
+    """OffscreenRenderer reads back only the redrawn rectangle into its last
+    image: every image it returns equals a full readback of its framebuffer."""
+    from eyeviewer.render import OffscreenRenderer
+    with OffscreenRenderer((320, 180)) as r:
+        for i, s in enumerate(_incremental_sequence()):
+            got = r.render(s, show_look_point=i % 5 in (1, 2))
+            assert np.array_equal(got, read_rgb(r.fbo)), f"frame {i}"
+            assert got.flags.writeable and got.flags.c_contiguous
+        assert r.renderer.last_dirty[2] < 320
