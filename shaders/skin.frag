@@ -10,6 +10,7 @@ uniform int u_pass;
 
 in vec3 v_world;
 in vec3 v_colour;
+in float v_phi;
 out vec4 f_color;
 
 float hash(float n) { return fract(sin(n) * 43758.5453); }
@@ -20,24 +21,26 @@ void main() {
     vec3 d = v_world - u_eye_centre[e];
     float s = d.x * lid.z;
     vec2 m = lid_margins(s, lid);
-    float phi = lid_phi(d);
+    float phi = v_phi;
     float inside = min(m.x - phi, phi - m.y);                 // deg; > 0 inside the opening
-    float fw = max(fwidth(inside), 1e-4);
-    float cover = inside <= 0.0 ? 1.0 : 1.0 - clamp(inside / fw, 0.0, 1.0);
-    bool upper = (m.x - phi) < (phi - m.y);
-    float uu = s > 0.0 ? s / W_LAT : s / W_MED;
-
+    float fw = max(fwidth(inside), 1e-4);                     // (before any discard)
+    // early outs, each exactly what the full computation below would decide:
+    // pass 0 keeps only covered skin (alpha 1), pass 1 only the opening (alpha < 1)
+    if (u_pass == 0 ? inside > 0.0 : (inside <= 0.0 || u_ids == 1)) discard;
     if (u_ids == 1) {
-        if (inside > 0.0 || u_pass == 1) discard;
         f_color = vec4(0.0, 0.0, 0.0, 1.0);
         return;
     }
+    float cover = inside <= 0.0 ? 1.0 : 1.0 - clamp(inside / fw, 0.0, 1.0);
+    bool upper = (m.x - phi) < (phi - m.y);
+    float uu = s > 0.0 ? s / W_LAT : s / W_MED;
 
     // lashes: thin dark strands hanging over the opening just below the upper margin
     float open_deg = m.x - m.y;
     float strand = 0.0;
     float below = m.x - phi;                                   // deg below the upper margin
-    if ((upper || open_deg <= 0.0) && below > -9.0) {       // closed: they hang over the seam
+    // (a strand reaches at most 5.5 deg over the eye and 9 deg up the lid)
+    if ((upper || open_deg <= 0.0) && below > -9.0 && below < 5.5) {
         // strands fan out and slant laterally; below > 0 hangs over the eye,
         // below < 0 lies on the lid skin above the margin (the lashes curl up)
         float bend = -below / 10.0;                                 // 0 at the root, 1 at ~10 deg

@@ -259,10 +259,13 @@ class EyeRenderer:
         skin = self.programs["skin"]
         if cache is not None and whole:
             # the skin away from the lids never changes: drawn once per size
-            # (colour and depth), then copied in (inside the scissor rectangle)
+            # (colour and depth), then copied in whole (on llvmpipe a plain
+            # copy is a memcpy, 3x cheaper than a scissored one)
+            ctx.scissor = None
             ctx.copy_framebuffer(target, cache)
             target.use()
             ctx.viewport = vp
+            ctx.scissor = rect
         else:
             if cache is not None:       # a sub-viewport (the viewer's eye view)
                 ctx.disable(ctx.DEPTH_TEST)
