@@ -13,7 +13,12 @@ in vec3 v_colour;
 in float v_phi;
 out vec4 f_color;
 
-float hash(float n) { return fract(sin(n) * 43758.5453); }
+// a hash of an integer-valued n in [0, 1): integer mixing, no sin (cheap on software GL)
+float hash(float n) {
+    uint h = uint(int(n)) * 0x9E3779B1u;
+    h ^= h >> 15u; h *= 0x85EBCA77u; h ^= h >> 13u;
+    return float(h >> 8u) * (1.0 / 16777216.0);
+}
 
 void main() {
     int e = lid_eye(v_world);
