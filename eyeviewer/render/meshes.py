@@ -98,6 +98,45 @@ CAMERA_MM = 600.0
 #: skin is "near" an eye (lid shading needed) within this distance of its centre (mm)
 NEAR_EYE_MM = 15.0
 
+#: eyelid fissure constants of ``shaders/lids.glsl`` (deg and mm; a test checks them):
+#: the fissure spans lateral offsets ``s`` in [-W_MED, W_LAT]; open and without
+#: follow the upper margin peaks at U_TOP and the lower one dips to L_BOT
+LID_W_MED, LID_W_LAT, LID_U_TOP, LID_L_BOT = 10.8, 11.6, 20.5, -21.5
+
+
+def lid_coordinates(points: NDArray[np.float64], eyes: int = 2
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """``(s, phi, eye)`` of head-frame points ``(N, 3)`` (mm) as ``lids.glsl`` computes
+    them: lateral offset from the socket's eye (mm, + away from the nose), lid
+    angle ``atan(d.y, d.z)`` (deg, + up) and the index of the socket's eye."""
+    from .rig import eye_centres_m
+    centres = eye_centres_m(eyes) * 1000.0
+    p = np.asarray(points, np.float64)
+    eye = ((p[:, 0] > 0.0) & (eyes == 2)).astype(np.int64)
+    d = p - centres[eye]
+    side = np.where((eyes == 1) | (centres[eye, 0] >= 0.0), 1.0, -1.0)
+    phi = np.degrees(np.arctan2(d[:, 1], np.maximum(d[:, 2], 1e-3)))
+    return d[:, 0] * side, phi, eye
+
+
+def lid_reach_deg(follow_deg: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Bounds on where the lids can change the image, in lid angle (deg) for any
+    openness: ``(opening, band)``.
+
+    ``opening`` bounds the fissure (the only place an eye shows): the upper
+    margin never rises above ``U_TOP + max(f, 0)`` and the lower never sinks
+    below ``L_BOT + 0.4 min(f, 0)`` (``lid_margins`` in ``lids.glsl``: the
+    follow term is ``f sqrt(w)``, 0.4 of it on the lower lid and the canthi).
+    ``band`` adds what the skin shader draws beyond the margins: the lower rim
+    and lash line (1.6 deg) and the lashes (9 deg above the upper margin).
+    Outside the band the skin is plain (the far-skin colour).  Half a degree
+    of slack on every side covers rounding.
+    """
+    f = float(follow_deg)
+    lo = LID_L_BOT + 0.4 * min(f, 0.0) - 0.5
+    up = LID_U_TOP + max(f, 0.0) + 0.5
+    return (lo, up), (lo - 1.6, up + 9.0)
+
 
 def _eyebrows(X: NDArray[np.float64], Y: NDArray[np.float64], centres_x: tuple[float, ...],
               albedo: NDArray[np.float64], rng: np.random.Generator) -> NDArray[np.float64]:

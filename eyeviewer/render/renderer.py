@@ -70,6 +70,11 @@ def _union(*rects: Viewport | None) -> Viewport:
     return (x0, y0, x1 - x0, y1 - y0)
 
 
+def _intersect(a: Viewport, b: Viewport) -> Viewport:
+    """Intersection of two ``(x, y, w, h)`` rectangles (empty: zero size)."""
+    return _clip_rect((a[0], a[1], a[0] + a[2], a[1] + a[3]), b)
+
+
 def _multisampled(target: Any) -> bool:
     return any(getattr(a, "samples", 0) for a in target.color_attachments)
 
@@ -132,11 +137,21 @@ class EyeRenderer:
         self._skin_vbo = self._keep(ctx.buffer(sv.tobytes()))
         self._skin_vaos = []
         box, ring = meshes.split_fissure(sv, near, self.eyes)
-        self._box_points = sv[np.unique(box), :3].astype(np.float64)
+        self._box_points_idx = np.unique(box)
+        # lid coordinates of each lid-skin triangle, for the rectangles that the
+        # lids can reach in a frame (:meth:`_lid_rects`)
+        ls, lphi, leye = meshes.lid_coordinates(sv[:, :3].astype(np.float64), self.eyes)
+        self._box_tris = box
+        self._tri_s = (ls[box].min(axis=1), ls[box].max(axis=1))
+        self._tri_phi = (lphi[box].min(axis=1), lphi[box].max(axis=1))
+        self._tri_eye = leye[box[:, 0]]
+        self._skin_xyz = sv[:, :3].astype(np.float64)
+        self._screen: dict[tuple[int, int], NDArray[np.float64]] = {}
         # far: static (cached per size); ring: near the eyes but out of the lids'
-        # reach (cheap shader, drawn for its depth); box: the lids (lid shader)
+        # reach (cheap shader, drawn for its depth); box: the lids (lid shader);
+        # plain box: the lid skin without lids (the cached image outside the band)
         for prog, tris in ((self.programs["skin_far"], far), (self.programs["skin_far"], ring),
-                           (self.programs["skin"], box)):
+                           (self.programs["skin"], box), (self.programs["skin_far"], box)):
             ibo = self._keep(ctx.buffer(tris.tobytes()))
             self._skin_vaos.append(self._keep(ctx.vertex_array(
                 prog, [(self._skin_vbo, "3f 3f", "in_pos", "in_colour")], ibo, 4)))
@@ -149,6 +164,8 @@ class EyeRenderer:
         self._tex_sclera = self._texture(textures.sclera_texture(), mipmaps=False, repeat_y=False)
         self._centres_mm = rig.eye_centres_m(self.eyes) * 1000.0
         self._far: dict[str, Any] = {}       # cached static skin, one target size
+        #: cache the static skin for off-screen targets (False: draw it every frame)
+        self.cache_static = True
         self._eye_rects: dict[tuple[int, int], tuple[int, int, int, int]] = {}
         #: ((target glo, viewport), dot rect) of the last frame drawn with reuse
         self._drawn: tuple[Any, Viewport | None] | None = None
@@ -255,31 +272,41 @@ class EyeRenderer:
 
         self._tex_iris.use(0)
         self._tex_sclera.use(1)
-        far_vao, ring_vao, box_vao = self._skin_vaos
+        far_vao, ring_vao, box_vao, _ = self._skin_vaos
         skin = self.programs["skin"]
+        # where the lids reach this frame: the lid shader runs in the band only
+        # (elsewhere the lid skin is plain, as cached), the eyes in their openings
+        band, openings = self._lid_rects(vp, mvp, follow)
         if cache is not None and whole:
-            # the skin away from the lids never changes: drawn once per size
-            # (colour and depth), then copied in whole (on llvmpipe a plain
-            # copy is a memcpy, 3x cheaper than a scissored one)
+            # the skin that never changes (all but the lid band) was drawn once
+            # per size; copied in whole (on llvmpipe a plain copy is a memcpy,
+            # 3x cheaper than a scissored one), colour and depth
             ctx.scissor = None
             ctx.copy_framebuffer(target, cache)
             target.use()
             ctx.viewport = vp
-            ctx.scissor = rect
-        else:
-            if cache is not None:       # a sub-viewport (the viewer's eye view)
-                ctx.disable(ctx.DEPTH_TEST)
-                self._far["color"].use(2)
-                self._set(self.programs["copy"], {"u_image": 2, "u_offset": (vp[0], vp[1])})
-                self._copy_vao.render(vertices=3)
-                ctx.enable(ctx.DEPTH_TEST)
-            else:
-                self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
-                far_vao.render()
-            # opaque skin around the eyes first: its depth culls the hidden
+        elif cache is not None:         # a sub-viewport: colour copied, depth drawn
+            ctx.disable(ctx.DEPTH_TEST)
+            self._far["color"].use(2)
+            self._set(self.programs["copy"], {"u_image": 2, "u_offset": (vp[0], vp[1])})
+            self._copy_vao.render(vertices=3)
+            ctx.enable(ctx.DEPTH_TEST)
+            # the skin around the eyes first: its depth culls the hidden
             # parts of the eyeballs before they are shaded
             self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
             ring_vao.render()
+        else:
+            self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
+            far_vao.render()
+            ring_vao.render()
+            # the plain lid skin under the fissures (colour only), as the cached
+            # image has it: seen at the few pixels of a canthus beyond the globe
+            target.depth_mask = False
+            ctx.scissor = _intersect(_union(*openings), rect)
+            self._skin_vaos[3].render()
+            target.depth_mask = True
+            band = rect
+        ctx.scissor = _intersect(band, rect)
         self._set(skin, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids), "u_pass": 0})
         box_vao.render()
 
@@ -290,6 +317,7 @@ class EyeRenderer:
             rot = rig.quaternion_to_matrix(q)
             self._set(eye_prog, {"u_rot": tuple(float(x) for x in rot.T.ravel()),
                                  "u_centre": tuple(map(float, c)), "u_eye": i})
+            ctx.scissor = _intersect(openings[i], rect)
             self._eye_vao.render()
 
         # then the anti-aliased fissure edges and the lashes, blended over the eyes
@@ -297,7 +325,9 @@ class EyeRenderer:
         ctx.blend_func = ctx.SRC_ALPHA, ctx.ONE_MINUS_SRC_ALPHA
         ctx.depth_func = "<"
         self._set(skin, {"u_pass": 1})
+        ctx.scissor = _intersect(_union(*openings), rect)
         box_vao.render()
+        ctx.scissor = rect
 
         if dot is not None:
             ctx.disable(ctx.DEPTH_TEST)
@@ -329,6 +359,26 @@ class EyeRenderer:
         return _clip_rect((math.floor(px - r), math.floor(gy - r),
                            math.ceil(px + r), math.ceil(gy + r)), vp)
 
+    def _screen_px(self, size: tuple[int, int], mvp: tuple[float, ...]) -> NDArray[np.float64]:
+        """Skin vertices in viewport pixels ``(N, 2)`` (x right, y up), per size."""
+        if size not in self._screen:
+            p = self._skin_xyz
+            m = np.asarray(mvp, np.float64).reshape(4, 4).T
+            h = np.c_[p, np.ones(len(p))] @ m.T
+            ndc = h[:, :2] / h[:, 3:4]
+            self._screen[size] = (ndc + 1.0) / 2.0 * np.array(size, np.float64)
+        return self._screen[size]
+
+    @staticmethod
+    def _bbox(px: NDArray[np.float64], vp: Viewport) -> Viewport:
+        """Viewport rectangle around pixel positions ``px`` plus two pixels of
+        margin (rasterization rules, anti-aliased edges), clipped to ``vp``."""
+        if len(px) == 0:
+            return (vp[0], vp[1], 0, 0)
+        lo, hi = px.min(axis=0), px.max(axis=0)
+        return _clip_rect((vp[0] + math.floor(lo[0]) - 2, vp[1] + math.floor(lo[1]) - 2,
+                           vp[0] + math.ceil(hi[0]) + 2, vp[1] + math.ceil(hi[1]) + 2), vp)
+
     def _eye_rect(self, vp: Viewport, mvp: tuple[float, ...]) -> Viewport:
         """GL-pixel rectangle (inside ``vp``) holding everything a state can change:
         the projection of the lid skin (the box around each fissure).
@@ -339,28 +389,44 @@ class EyeRenderer:
         """
         size = (int(vp[2]), int(vp[3]))
         if size not in self._eye_rects:
-            p = self._box_points
-            m = np.asarray(mvp, np.float64).reshape(4, 4).T
-            h = np.c_[p, np.ones(len(p))] @ m.T
-            ndc = h[:, :2] / h[:, 3:4]
-            x = (ndc[:, 0] + 1.0) / 2.0 * size[0]
-            y = (ndc[:, 1] + 1.0) / 2.0 * size[1]
-            # two pixels of margin: rasterization rules and edge anti-aliasing
-            self._eye_rects[size] = (math.floor(x.min()) - 2, math.floor(y.min()) - 2,
-                                     math.ceil(x.max()) + 2, math.ceil(y.max()) + 2)
-        x0, y0, x1, y1 = self._eye_rects[size]
-        return _clip_rect((vp[0] + x0, vp[1] + y0, vp[0] + x1, vp[1] + y1), vp)
+            self._eye_rects[size] = self._bbox(self._screen_px(size, mvp)[self._box_points_idx],
+                                               (0, 0, *size))
+        x, y, w, h = self._eye_rects[size]
+        return _clip_rect((vp[0] + x, vp[1] + y, vp[0] + x + w, vp[1] + y + h), vp)
+
+    def _lid_rects(self, vp: Viewport, mvp: tuple[float, ...], follow_deg: float
+                   ) -> tuple[Viewport, list[Viewport]]:
+        """``(band, openings)``: GL-pixel rectangles of the lid skin triangles that
+        reach the lid band, and per eye of those that reach the fissure, for this
+        frame's lid follow (bounds of :func:`eyeviewer.render.meshes.lid_reach_deg`).
+
+        Every pixel the lid shading can change lies in ``band``; every pixel an
+        eye can show in lies in its opening.  (A triangle's lid coordinates lie
+        between its vertices' values: ``s`` is linear, ``phi`` is interpolated.)
+        """
+        (o_lo, o_hi), (b_lo, b_hi) = meshes.lid_reach_deg(follow_deg)
+        s_ok = ((self._tri_s[1] >= -meshes.LID_W_MED - 0.5)
+                & (self._tri_s[0] <= meshes.LID_W_LAT + 0.5))
+        px = self._screen_px((int(vp[2]), int(vp[3])), mvp)
+
+        def rect(lo: float, hi: float, eye: int | None = None) -> Viewport:
+            sel = s_ok & (self._tri_phi[1] >= lo) & (self._tri_phi[0] <= hi)
+            if eye is not None:
+                sel &= self._tri_eye == eye
+            return self._bbox(px[self._box_tris[sel].ravel()], vp)
+        return rect(b_lo, b_hi), [rect(o_lo, o_hi, i) for i in range(self.eyes)]
 
     def _far_cache(self, target: Any, vp: Viewport, mvp: tuple[float, ...]) -> Any | None:
-        """A framebuffer holding the static skin (far and ring, colour and depth)
-        for a viewport's size, or None.
+        """A framebuffer holding the static skin for a viewport's size, or None:
+        colour of all the skin (the lid skin plain, as outside the lid band),
+        depth of all but the lid skin (the eyes must show through the fissures).
 
         The view-projection depends only on the viewport's size, so the image is
         made once per size (released with the renderer) and copied in: with a
         framebuffer copy when the viewport covers a plain target whole, else with
         a texel-for-texel copy pass (any offset, any target; colour only).
         """
-        if not target.glo:
+        if not self.cache_static or not target.glo:
             # the window's own framebuffer: measured under Xvfb, the copy pass is
             # no faster there than drawing the far skin (12.4 vs 12.0 ms a frame)
             return None
@@ -383,8 +449,14 @@ class EyeRenderer:
             fbo.clear(*CLEAR_RGB, 1.0, depth=1.0)
             ctx.enable(ctx.DEPTH_TEST)
             self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": 0})
-            self._skin_vaos[0].render()
-            self._skin_vaos[1].render()
+            far_vao, ring_vao, _, plain_vao = self._skin_vaos
+            for vao in (far_vao, ring_vao, plain_vao):   # colour: all, the lid skin plain
+                vao.render()
+            fbo.color_mask = (False, False, False, False)     # (clear masks it too)
+            fbo.clear(depth=1.0)
+            for vao in (far_vao, ring_vao):   # depth: not the lid skin (eyes show there)
+                vao.render()
+            fbo.color_mask = (True, True, True, True)
             self._far = {"size": size, "fbo": fbo, "color": color, "depth": depth}
             target.use()
             ctx.viewport = vp
