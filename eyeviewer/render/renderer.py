@@ -313,12 +313,16 @@ class EyeRenderer:
         eye_prog = self.programs["eye"]
         self._set(eye_prog, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids),
                              "u_pupil_r": pupil_r})
+        # the globe is convex: its far side never shows (and is never shaded)
+        ctx.enable(ctx.CULL_FACE)
+        ctx.cull_face = "back"
         for i, (q, c) in enumerate(zip(quats, self._centres_mm)):
             rot = rig.quaternion_to_matrix(q)
             self._set(eye_prog, {"u_rot": tuple(float(x) for x in rot.T.ravel()),
                                  "u_centre": tuple(map(float, c)), "u_eye": i})
             ctx.scissor = _intersect(openings[i], rect)
             self._eye_vao.render()
+        ctx.disable(ctx.CULL_FACE)
 
         # then the anti-aliased fissure edges and the lashes, blended over the eyes
         ctx.enable(ctx.BLEND)
