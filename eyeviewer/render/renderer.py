@@ -237,12 +237,13 @@ class EyeRenderer:
         target.use()
         vpm = self._viewproj(vp[2], vp[3])
         mvp = tuple(float(x) for x in vpm.T.ravel())    # column-major for GL
-        whole = (tuple(vp) == (0, 0, *(int(v) for v in target.size))
-                 and not _multisampled(target))
         cache = None if ids else self._far_cache(target, vp, mvp)
+        # (a cache exists only for off-screen targets: the window's has no attachments)
+        whole = (cache is not None and not _multisampled(target)
+                 and tuple(vp) == (0, 0, *(int(v) for v in target.size)))
         key = (target.glo, tuple(vp))
         dot = (self._dot_rect(state, vp) if show_look_point and not ids else None)
-        incremental = (reuse and cache is not None and whole and self._drawn is not None
+        incremental = (reuse and whole and self._drawn is not None
                        and self._drawn[0] == key)
         if incremental:
             # outside the eyes' region the target still holds the static skin
@@ -251,10 +252,10 @@ class EyeRenderer:
         else:
             rect = vp
         self.last_dirty = rect
-        self._drawn = (key, dot) if (reuse and cache is not None and whole) else None
+        self._drawn = (key, dot) if (reuse and whole) else None
         ctx.viewport = vp
         ctx.scissor = rect
-        if clear and not (cache is not None and whole):
+        if clear and not whole:
             target.clear(*CLEAR_RGB, 1.0, depth=1.0, viewport=vp)
         ctx.enable(ctx.DEPTH_TEST)
         ctx.disable(ctx.CULL_FACE)
@@ -277,7 +278,7 @@ class EyeRenderer:
         # where the lids reach this frame: the lid shader runs in the band only
         # (elsewhere the lid skin is plain, as cached), the eyes in their openings
         band, openings = self._lid_rects(vp, mvp, follow)
-        if cache is not None and whole:
+        if whole:
             # the skin that never changes (all but the lid band) was drawn once
             # per size; copied in whole (on llvmpipe a plain copy is a memcpy,
             # 3x cheaper than a scissored one), colour and depth
