@@ -59,19 +59,22 @@ void main() { f_color = vec4(texture(u_tex, v_uv).rgb, 1.0); }
 
 
 class EyeTarget:
-    """An off-screen framebuffer for the eye views at ``scale`` x their window
-    size, shown by drawing one linearly filtered quad over the eye area.
+    """An off-screen framebuffer for the eye views, shown by drawing one quad
+    over the eye area.
 
-    Used only when the user lowers the eyes' resolution (Display panel), for a GL
-    whose fragment cost dominates (very large windows on a software rasteriser);
-    at scale 1 (the default) the renderer draws straight into the window.  On
-    Mesa llvmpipe at 1280x720, 0.7 measured no faster than 1 (bench/bench_viewer.py
-    --scale): the extra pass and its sync cost about what the pixels save.
-    Its GL objects are made once per size and released in :meth:`release`.
+    ``exact=False``: the views at ``scale`` x their window size, linearly
+    filtered up; used only when the user lowers the eyes' resolution (Display
+    panel), for a GL whose fragment cost dominates.  ``exact=True``: exactly one
+    view's size, shown texel for texel: the renderer then owns the buffer and
+    redraws only what a frame changes (``EyeRenderer.render(reuse=True)``),
+    which on Mesa llvmpipe is cheaper than drawing the eyes into the window
+    (bench/bench_viewer.py).  GL objects are made once per size and released in
+    :meth:`release`.
     """
 
-    def __init__(self, ctx: moderngl.Context) -> None:
+    def __init__(self, ctx: moderngl.Context, exact: bool = False) -> None:
         self.ctx = ctx
+        self.exact = exact
         self.prog = ctx.program(vertex_shader=_BLIT_VS, fragment_shader=_BLIT_FS)
         self.prog["u_tex"].value = 0
         quad = np.array([-1, -1, 1, -1, -1, 1, 1, 1], dtype="f4")
@@ -83,12 +86,20 @@ class EyeTarget:
         self._depth: moderngl.Renderbuffer | None = None
 
     def ensure(self, w: int, h: int) -> moderngl.Framebuffer:
-        """A framebuffer of at least ``w`` x ``h`` (grown in steps of 64 px)."""
-        need = (max(64, -(-w // 64) * 64), max(64, -(-h // 64) * 64))
-        if self.fbo is None or need[0] > self.size[0] or need[1] > self.size[1]:
+        """A framebuffer of exactly ``w`` x ``h`` (exact), else of at least that
+        (grown in steps of 64 px)."""
+        if self.exact:
+            need = (max(1, w), max(1, h))
+            stale = need != self.size
+        else:
+            need = (max(64, -(-w // 64) * 64), max(64, -(-h // 64) * 64))
+            stale = need[0] > self.size[0] or need[1] > self.size[1]
+        if self.fbo is None or stale:
             self._free()
-            self._tex = self.ctx.texture(need, 3)
-            self._tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            # exact: RGBA as the renderer's cache, so that its copy is a plain one
+            self._tex = self.ctx.texture(need, 4 if self.exact else 3)
+            filt = moderngl.NEAREST if self.exact else moderngl.LINEAR
+            self._tex.filter = (filt, filt)
             self._tex.repeat_x = self._tex.repeat_y = False
             self._depth = self.ctx.depth_renderbuffer(need)
             self.fbo = self.ctx.framebuffer([self._tex], self._depth)
@@ -134,6 +145,7 @@ class Gui:
     cursor: tuple[float, float] = (0.0, 0.0)
     layout: panels.Layout | None = None
     target: EyeTarget | None = None
+    view: EyeTarget | None = None      # exact-size buffer of a single eye view
 
 
 # ------------------------------------------------------------------- keys
@@ -184,6 +196,10 @@ def eye_viewports(gui: Gui, app: AppState) -> list[tuple[Any, tuple[int, int, in
     return [(side, gl_viewport(r, fh, sc)) for side, r in zip(app.placement(), lay.eyes)]
 
 
+def _fb_height(gui: Gui) -> int:
+    return int(glfw.get_framebuffer_size(gui.window)[1])
+
+
 def _layout(gui: Gui, app: AppState) -> panels.Layout:
     ww, wh = glfw.get_window_size(gui.window)
     return panels.layout(ww, wh, app.show_panels, len(app.sides))
@@ -195,7 +211,8 @@ def look_point_at(gui: Gui, app: AppState, x: float, y: float) -> tuple[float, f
     sx, sy = fb_scale(gui)
     for (_side, vp), r in zip(eye_viewports(gui, app), lay.eyes):
         if r[0] <= x < r[0] + r[2] and r[1] <= y < r[1] + r[3]:
-            return tuple(float(v) for v in gui.eyes.pixel_to_look_point(x * sx, y * sy, vp))
+            return tuple(float(v) for v in gui.eyes.pixel_to_look_point(
+                x * sx, y * sy, vp, target_height=_fb_height(gui)))
     return None
 
 
@@ -203,7 +220,8 @@ def look_point_pixel(gui: Gui, app: AppState, side_index: int = 0) -> tuple[floa
     """Window pixel of the look point drawn for a side (for tests and hit testing)."""
     side, vp = eye_viewports(gui, app)[side_index]
     s = app.display_state(side)
-    px, py = gui.eyes.look_point_to_pixel(s.target_x_deg, s.target_y_deg, vp)
+    px, py = gui.eyes.look_point_to_pixel(s.target_x_deg, s.target_y_deg, vp,
+                                          target_height=_fb_height(gui))
     sx, sy = fb_scale(gui)
     return px / sx, py / sy
 
@@ -300,7 +318,8 @@ def open_window(app: AppState, size: tuple[int, int] = (1280, 720), title: str =
     if not _KEYS:
         _KEYS.update(_key_map())
     eyes = EyeRenderer(ctx, eyes=2, plane_distance_m=app.sides[0].params.geometry.plane_distance_m)
-    gui = Gui(window, ctx, eyes, ImguiRenderer(ctx), imgui_ctx, implot_ctx, target=EyeTarget(ctx))
+    gui = Gui(window, ctx, eyes, ImguiRenderer(ctx), imgui_ctx, implot_ctx, target=EyeTarget(ctx),
+              view=EyeTarget(ctx, exact=True))
     _install_callbacks(gui, app)
     return gui
 
@@ -308,8 +327,9 @@ def open_window(app: AppState, size: tuple[int, int] = (1280, 720), title: str =
 def close_window(gui: Gui) -> None:
     """Release every GL object, then the imgui contexts and the window."""
     gui.imgui_renderer.release()
-    if gui.target is not None:
-        gui.target.release()
+    for t in (gui.target, gui.view):
+        if t is not None:
+            t.release()
     release = getattr(gui.eyes, "release", None)
     if release is not None:
         release()
@@ -321,11 +341,20 @@ def close_window(gui: Gui) -> None:
 
 # ------------------------------------------------------------------- frame
 def draw_eyes(gui: Gui, app: AppState, lay: panels.Layout, fb_h: int) -> None:
-    """The eye pair(s): straight into the window at render scale 1, else into
-    the off-screen target at ``app.render_scale`` and scaled up."""
+    """The eye pair(s).  At render scale 1: one pair through its exact-size
+    buffer (redrawn where it changed, copied into the window), two pairs
+    (compare mode) straight into the window; else into the off-screen target at
+    ``app.render_scale`` and scaled up."""
     sc = fb_scale(gui)
     views = [(side, gl_viewport(r, fb_h, sc)) for side, r in zip(app.placement(), lay.eyes)]
     k = app.render_scale
+    if (k >= 0.999 or gui.target is None) and len(views) == 1 and gui.view is not None:
+        side, vp = views[0]
+        fbo = gui.view.ensure(vp[2], vp[3])
+        gui.eyes.render(app.display_state(side), fbo, show_look_point=True, reuse=True)
+        gui.ctx.screen.use()
+        gui.view.show((0, 0, vp[2], vp[3]), vp)
+        return
     if k >= 0.999 or gui.target is None:
         for side, vp in views:
             gui.eyes.render(app.display_state(side), gui.ctx.screen, viewport=vp,
