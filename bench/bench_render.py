@@ -25,7 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from eyeviewer.io import video  # noqa: E402
-from eyeviewer.render import OffscreenRenderer  # noqa: E402
+from eyeviewer.render import OffscreenRenderer, read_rgb  # noqa: E402
 from eyeviewer.sim import Params, Simulator  # noqa: E402
 
 
@@ -87,6 +87,16 @@ def main() -> int:
         print(f"render + readback {w}x{h}: {fps:6.1f} frames/s (median of {a.repeat} runs of "
               f"{len(seq)} frames; best {1 / min(runs):.1f}, worst {1 / max(runs):.1f}); "
               f"target >= 60: {'OK' if fps >= 60 else 'MISSED'}")
+        # for comparison: every frame drawn and read back whole (no reuse of the
+        # last frame: what a target shared with other drawing gets)
+        full = []
+        for _ in range(a.repeat):
+            t0 = time.perf_counter()
+            for s in seq:
+                r.renderer.render(s, r.fbo)
+                read_rgb(r.fbo)
+            full.append((time.perf_counter() - t0) / len(seq))
+        print(f"  (whole frames, no reuse: {1.0 / statistics.median(full):6.1f} frames/s)")
 
     n_exp = a.export_frames
     seq = states(n_exp, a.fps)

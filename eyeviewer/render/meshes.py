@@ -101,7 +101,7 @@ NEAR_EYE_MM = 15.0
 #: eyelid fissure constants of ``shaders/lids.glsl`` (deg and mm; a test checks them):
 #: the fissure spans lateral offsets ``s`` in [-W_MED, W_LAT]; open and without
 #: follow the upper margin peaks at U_TOP and the lower one dips to L_BOT
-LID_W_MED, LID_W_LAT, LID_U_TOP, LID_L_BOT = 10.8, 11.6, 20.5, -21.5
+LID_W_MED, LID_W_LAT, LID_U_TOP, LID_L_BOT, LID_C_MID = 10.8, 11.6, 20.5, -21.5, -11.0
 
 
 def lid_coordinates(points: NDArray[np.float64], eyes: int = 2
@@ -117,6 +117,29 @@ def lid_coordinates(points: NDArray[np.float64], eyes: int = 2
     side = np.where((eyes == 1) | (centres[eye, 0] >= 0.0), 1.0, -1.0)
     phi = np.degrees(np.arctan2(d[:, 1], np.maximum(d[:, 2], 1e-3)))
     return d[:, 0] * side, phi, eye
+
+
+def lid_margins_deg(s: NDArray[np.float64], openness: float, follow_deg: float
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Upper and lower lid margins (deg) at lateral offsets ``s`` (mm): the
+    formula of ``lid_margins`` in ``shaders/lids.glsl``, in float64 (the shader
+    is the reference; this copy only decides, with slack, which triangles a
+    frame must draw, and a render test compares the result with drawing all)."""
+    s = np.asarray(s, np.float64)
+    u = np.where(s > 0.0, s / LID_W_LAT, s / LID_W_MED)
+    w = np.maximum(1.0 - u * u, 0.0)
+    canth = -3.0 + 5.5 * (0.5 + 0.5 * u)
+    uu = u + 0.14 * w
+    ul = u - 0.10 * w
+    follow = follow_deg * np.sqrt(w)
+    U = canth + (LID_U_TOP - canth) * np.sqrt(np.maximum(1.0 - uu * uu, 0.0)) + follow
+    L = canth + (LID_L_BOT - canth) * np.maximum(1.0 - ul * ul, 0.0) ** 0.75 + 0.4 * follow
+    C = canth + (LID_C_MID - canth) * w ** 0.75 + 0.4 * follow
+    o = min(max(float(openness), 0.0), 1.0)
+    up = C + (U - C) * o
+    lo = (C + 0.8) + (L - C - 0.8) * o
+    out = np.abs(u) >= 1.0
+    return np.where(out, -90.0, up), np.where(out, 90.0, lo)
 
 
 def lid_reach_deg(follow_deg: float) -> tuple[tuple[float, float], tuple[float, float]]:

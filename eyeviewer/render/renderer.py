@@ -155,6 +155,14 @@ class EyeRenderer:
             ibo = self._keep(ctx.buffer(tris.tobytes()))
             self._skin_vaos.append(self._keep(ctx.vertex_array(
                 prog, [(self._skin_vbo, "3f 3f", "in_pos", "in_colour")], ibo, 4)))
+        # per frame, the lid-skin triangles each lid pass needs (:meth:`_lid_draws`)
+        # (pass 0, pass 1, and plain skin drawn for its depth only)
+        self._dyn = []
+        for name in ("skin", "skin", "skin_far"):
+            ibo = self._keep(ctx.buffer(reserve=max(box.nbytes, 12), dynamic=True))
+            self._dyn.append((ibo, self._keep(ctx.vertex_array(
+                self.programs[name], [(self._skin_vbo, "3f 3f", "in_pos", "in_colour")],
+                ibo, 4))))
         quad = np.array([-1, -1, 1, -1, -1, 1, 1, 1], np.float32)
         self._dot_vbo = self._keep(ctx.buffer(quad.tobytes()))
         self._dot_vao = self._keep(ctx.vertex_array(
@@ -273,11 +281,12 @@ class EyeRenderer:
 
         self._tex_iris.use(0)
         self._tex_sclera.use(1)
-        far_vao, ring_vao, box_vao, _ = self._skin_vaos
+        far_vao, ring_vao, _, _ = self._skin_vaos
         skin = self.programs["skin"]
-        # where the lids reach this frame: the lid shader runs in the band only
-        # (elsewhere the lid skin is plain, as cached), the eyes in their openings
-        band, openings = self._lid_rects(vp, mvp, follow)
+        # what the lids reach this frame: the lid shader runs on the triangles
+        # near the margins only (elsewhere the lid skin is plain, as cached, or
+        # the eye shows), the eyes in the fissures' rectangles
+        openings = self._lid_draws(vp, mvp, openness, follow, plain_cached=cache is not None)
         if whole:
             # the skin that never changes (all but the lid band) was drawn once
             # per size; copied in whole (on llvmpipe a plain copy is a memcpy,
@@ -306,10 +315,13 @@ class EyeRenderer:
             ctx.scissor = _intersect(_union(*openings), rect)
             self._skin_vaos[3].render()
             target.depth_mask = True
-            band = rect
-        ctx.scissor = _intersect(band, rect)
+        ctx.scissor = rect
         self._set(skin, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids), "u_pass": 0})
-        box_vao.render()
+        if self._n_draw[0]:
+            self._dyn[0][1].render(vertices=3 * self._n_draw[0])
+        if self._n_draw[2]:
+            self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
+            self._dyn[2][1].render(vertices=3 * self._n_draw[2])
 
         eye_prog = self.programs["eye"]
         self._set(eye_prog, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids),
@@ -330,9 +342,9 @@ class EyeRenderer:
         ctx.blend_func = ctx.SRC_ALPHA, ctx.ONE_MINUS_SRC_ALPHA
         ctx.depth_func = "<"
         self._set(skin, {"u_pass": 1})
-        ctx.scissor = _intersect(_union(*openings), rect)
-        box_vao.render()
         ctx.scissor = rect
+        if self._n_draw[1]:
+            self._dyn[1][1].render(vertices=3 * self._n_draw[1])
 
         if dot is not None:
             ctx.disable(ctx.DEPTH_TEST)
@@ -399,27 +411,63 @@ class EyeRenderer:
         x, y, w, h = self._eye_rects[size]
         return _clip_rect((vp[0] + x, vp[1] + y, vp[0] + x + w, vp[1] + y + h), vp)
 
-    def _lid_rects(self, vp: Viewport, mvp: tuple[float, ...], follow_deg: float
-                   ) -> tuple[Viewport, list[Viewport]]:
-        """``(band, openings)``: GL-pixel rectangles of the lid skin triangles that
-        reach the lid band, and per eye of those that reach the fissure, for this
-        frame's lid follow (bounds of :func:`eyeviewer.render.meshes.lid_reach_deg`).
+    def _lid_draws(self, vp: Viewport, mvp: tuple[float, ...], openness: float,
+                   follow_deg: float, plain_cached: bool) -> list[Viewport]:
+        """Choose this frame's lid-skin triangles for the two lid passes (written
+        to the dynamic index buffers, counts in ``self._n_draw``) and return each
+        eye's fissure rectangle (GL pixels): where an eye can show.
 
-        Every pixel the lid shading can change lies in ``band``; every pixel an
-        eye can show in lies in its opening.  (A triangle's lid coordinates lie
-        between its vertices' values: ``s`` is linear, ``phi`` is interpolated.)
+        Margins from :func:`eyeviewer.render.meshes.lid_margins_deg` at the ends
+        of each triangle's lateral range (and the canthus, if inside it), with
+        slack.  Pass 0 (opaque skin) skips triangles deep inside the opening
+        (the eye shows there) and, when the plain lid skin is already in the
+        target (``plain_cached``), those beyond the lashes and rims; pass 1
+        (blended edge and lashes) takes the triangles that reach the opening
+        but not its middle.
         """
-        (o_lo, o_hi), (b_lo, b_hi) = meshes.lid_reach_deg(follow_deg)
-        s_ok = ((self._tri_s[1] >= -meshes.LID_W_MED - 0.5)
-                & (self._tri_s[0] <= meshes.LID_W_LAT + 0.5))
+        s0, s1 = self._tri_s
+        p0, p1 = self._tri_phi
+        pts = [s0, s1]
+        for edge in (-meshes.LID_W_MED * (1 - 1e-9), meshes.LID_W_LAT * (1 - 1e-9)):
+            pts.append(np.where((s0 < edge) & (edge < s1), edge, s0))
+        up, lo = meshes.lid_margins_deg(np.stack(pts), openness, follow_deg)
+        u0, u1, l0, l1 = up.min(0), up.max(0), lo.min(0), lo.max(0)
+        fw, fh = FRAME_MM[self.eyes]
+        half_h = max(fh / 2.0, fw / 2.0 * vp[3] / max(vp[2], 1))    # as in _viewproj
+        mm_px = 2.0 * half_h / max(vp[3], 1)
+        aa = 4.0 * math.degrees(mm_px / meshes.R_LID)   # the fissure edge's AA width, and more
+        slack = 0.5
+        reach = (p1 > l0 - slack) & (p0 < u1 + slack) & (u1 > l0)      # can show the eye
+        deep = (p0 > l1 + slack) & (p1 < u0 - slack)                    # all of it does
         px = self._screen_px((int(vp[2]), int(vp[3])), mvp)
-
-        def rect(lo: float, hi: float, eye: int | None = None) -> Viewport:
-            sel = s_ok & (self._tri_phi[1] >= lo) & (self._tri_phi[0] <= hi)
-            if eye is not None:
-                sel &= self._tri_eye == eye
-            return self._bbox(px[self._box_tris[sel].ravel()], vp)
-        return rect(b_lo, b_hi), [rect(o_lo, o_hi, i) for i in range(self.eyes)]
+        openings = [self._bbox(px[self._box_tris[reach & (self._tri_eye == i)].ravel()], vp)
+                    for i in range(self.eyes)]
+        draw0 = ~deep
+        depth_only = np.zeros_like(deep)
+        if plain_cached:
+            # the rims and lash lines reach 1.6 deg below the lower margin, the
+            # lashes 9 above the upper one; beyond, the lid skin is plain, but in
+            # the fissures' rectangles its depth must still hide the eye (the
+            # far-skin shader gives the same colour, cheaply)
+            tp = px[self._box_tris]                       # (T, 3, 2) viewport pixels
+            lo_px, hi_px = tp.min(axis=1) + vp[:2], tp.max(axis=1) + vp[:2]
+            hides = np.zeros(len(tp), bool)
+            for x, y, w, h in openings:
+                hides |= ((hi_px[:, 0] >= x) & (lo_px[:, 0] <= x + w)
+                          & (hi_px[:, 1] >= y) & (lo_px[:, 1] <= y + h))
+            lids = ((p1 > np.minimum(l0 - 1.6, u0 - 5.5) - slack - aa)
+                    & (p0 < u1 + 9.0 + slack + aa))
+            depth_only = draw0 & hides & ~lids
+            draw0 &= lids
+        mid = (p0 > l1 + aa + slack) & (p1 < u0 - 5.5 - aa - slack)      # no edge, no lash
+        draw1 = reach & ~mid
+        self._n_draw = []
+        for (ibo, _), sel in zip(self._dyn, (draw0, draw1, depth_only)):
+            tris = np.ascontiguousarray(self._box_tris[sel], np.int32)
+            if len(tris):
+                ibo.write(tris.tobytes())
+            self._n_draw.append(len(tris))
+        return openings
 
     def _far_cache(self, target: Any, vp: Viewport, mvp: tuple[float, ...]) -> Any | None:
         """A framebuffer holding the static skin for a viewport's size, or None:

@@ -347,3 +347,41 @@ def test_offscreen_reads_back_only_what_changed(ctx: Any) -> None:
             assert np.array_equal(got, read_rgb(r.fbo)), f"frame {i}"
             assert got.flags.writeable and got.flags.c_contiguous
         assert r.renderer.last_dirty[2] < 320
+
+
+@pytest.mark.parametrize("eyes", [2, 1])
+def test_lid_rectangles_lose_nothing(ctx: Any, eyes: int, monkeypatch: Any) -> None:
+    """The lid passes draw only the triangles near this frame's margins and the
+    eyes only in the fissures' rectangles (:meth:`EyeRenderer._lid_draws`);
+    with those limits lifted (every lid triangle in both passes, the eyes
+    unscissored) the images are the same, for
+    open, half-closed and closed lids, lid follow at both ends of its range and
+    gaze far off-centre.  The static-skin cache gives the same images too."""
+    size = (320, 180)
+    states = [state(x_deg=x, y_deg=y, lid_openness=o, lid_follow_deg=f, pupil_mm=p)
+              for x, y, o, f, p in [(0, 0, 1, 0, 4), (35, 0, 1, 0, 3), (-35, 28, 1, 16, 8),
+                                    (0, -30, 1, -16, 2), (20, 25, 0.5, 12, 5),
+                                    (-10, -25, 0.2, -12, 5), (0, 0, 0, 0, 4),
+                                    (0, 20, 0.05, 16, 4)]]
+    t = Target(ctx, size, eyes=eyes)
+    try:
+        limited = [t.render(s, show_look_point=False) for s in states]
+        uncached = []
+        t.renderer.cache_static = False
+        uncached = [t.render(s, show_look_point=False) for s in states]
+        r = t.renderer
+
+        def everything(vp: Any, mvp: Any, openness: float, follow: float,
+                       plain_cached: bool) -> list[Any]:
+            tris = np.ascontiguousarray(r._box_tris, np.int32).tobytes()
+            for ibo, _ in r._dyn:
+                ibo.write(tris)
+            r._n_draw = [len(r._box_tris)] * 2 + [0]
+            return [tuple(vp)] * eyes
+        monkeypatch.setattr(r, "_lid_draws", everything)
+        free = [t.render(s, show_look_point=False) for s in states]
+    finally:
+        t.release()
+    for i, (a, b, c) in enumerate(zip(limited, uncached, free)):
+        assert np.array_equal(a, c), f"state {i}: the lid rectangles cut something off"
+        assert np.array_equal(b, c), f"state {i}: the cached skin differs from drawing it"

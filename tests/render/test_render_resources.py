@@ -35,6 +35,10 @@ def test_mesh_constants_match_the_shaders() -> None:
               and line.split()[2][0].isdigit()}
     for name in ("R_EYE", "R_CORNEA", "R_LIMBUS", "Z_LIMBUS", "Z_CORNEA"):
         assert consts[name] == pytest.approx(getattr(meshes, name), abs=1e-5), name
+    lids = {line.split()[1]: float(line.split()[2]) for line in
+            resources.shader_source("lids.glsl").splitlines() if line.startswith("#define")}
+    for name in ("W_MED", "W_LAT", "U_TOP", "L_BOT", "C_MID"):
+        assert lids[name] == getattr(meshes, f"LID_{name}"), name
     assert meshes.R_LID > meshes.Z_APEX        # the lid shell encloses the cornea
     m = meshes.eyeball_mesh()
     assert m.vertices[:, 2].max() == pytest.approx(meshes.Z_APEX)
