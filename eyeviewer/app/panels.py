@@ -47,7 +47,9 @@ _COLORS = {
     "clean eye": imgui.ImVec4(0.35, 0.75, 1.0, 1.0),
     "tracked": imgui.ImVec4(0.7, 0.7, 0.7, 0.6),
 }
-_FIXED = (imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize
+# (no background: the window is cleared to its colour; see window.BACKGROUND)
+_FIXED = (imgui.WindowFlags_.no_background
+          | imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize
           | imgui.WindowFlags_.no_collapse)
 
 
@@ -217,7 +219,9 @@ def controls_window(app: AppState, rect: tuple[int, int, int, int]) -> None:
 
 def _time_plot(title: str, w: dict, key: str, window_s: float, height: float,
                legend: bool) -> None:
-    flags = implot.Flags_.no_menus | (0 if legend else implot.Flags_.no_legend)
+    # (no frame: it would only repeat the panel's colour, at a cost per pixel)
+    flags = (implot.Flags_.no_menus | implot.Flags_.no_frame
+             | (0 if legend else implot.Flags_.no_legend))
     if implot.begin_plot(f"##{title}", imgui.ImVec2(-1, height), flags):
         implot.setup_axes("t (s)", f"{title} (deg)", 0, implot.AxisFlags_.auto_fit)
         if legend:
@@ -235,7 +239,8 @@ def _psd_plot(app: AppState, height: float) -> None:
     side = app.plotted
     psd = side.psd
     alpha = side.params.jitter.alpha
-    if implot.begin_plot("##psd", imgui.ImVec2(-1, height), implot.Flags_.no_menus):
+    if implot.begin_plot("##psd", imgui.ImVec2(-1, height),
+                         implot.Flags_.no_menus | implot.Flags_.no_frame):
         fit = implot.AxisFlags_.auto_fit if psd is not None else 0
         implot.setup_axes("f (Hz)", "jitter PSD (deg^2/Hz)", fit, fit)
         implot.setup_axis_scale(implot.ImAxis_.x1, implot.Scale_.log10)
