@@ -146,7 +146,7 @@ class EyeRenderer:
         self._tri_phi = (lphi[box].min(axis=1), lphi[box].max(axis=1))
         self._tri_eye = leye[box[:, 0]]
         self._skin_xyz = sv[:, :3].astype(np.float64)
-        self._screen: dict[tuple[int, int], NDArray[np.float64]] = {}
+        self._screen: dict[Any, NDArray[np.float64]] = {}    # per viewport size
         # far: static (cached per size); ring: near the eyes but out of the lids'
         # reach (cheap shader, drawn for its depth); box: the lids (lid shader);
         # plain box: the lid skin without lids (the cached image outside the band)
@@ -411,6 +411,16 @@ class EyeRenderer:
         x, y, w, h = self._eye_rects[size]
         return _clip_rect((vp[0] + x, vp[1] + y, vp[0] + x + w, vp[1] + y + h), vp)
 
+    def _tri_px_bounds(self, size: tuple[int, int], px: NDArray[np.float64]
+                       ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Per lid-skin triangle, its pixel bounding box (lower, upper corners), per size."""
+        key = ("tri", size)
+        if key not in self._screen:
+            tp = px[self._box_tris]                       # (T, 3, 2) viewport pixels
+            self._screen[key] = np.stack([tp.min(axis=1), tp.max(axis=1)])
+        lo, hi = self._screen[key]
+        return lo, hi
+
     def _lid_draws(self, vp: Viewport, mvp: tuple[float, ...], openness: float,
                    follow_deg: float, plain_cached: bool) -> list[Viewport]:
         """Choose this frame's lid-skin triangles for the two lid passes (written
@@ -449,9 +459,9 @@ class EyeRenderer:
             # lashes 9 above the upper one; beyond, the lid skin is plain, but in
             # the fissures' rectangles its depth must still hide the eye (the
             # far-skin shader gives the same colour, cheaply)
-            tp = px[self._box_tris]                       # (T, 3, 2) viewport pixels
-            lo_px, hi_px = tp.min(axis=1) + vp[:2], tp.max(axis=1) + vp[:2]
-            hides = np.zeros(len(tp), bool)
+            lo_px, hi_px = self._tri_px_bounds((int(vp[2]), int(vp[3])), px)
+            lo_px, hi_px = lo_px + vp[:2], hi_px + vp[:2]
+            hides = np.zeros(len(lo_px), bool)
             for x, y, w, h in openings:
                 hides |= ((hi_px[:, 0] >= x) & (lo_px[:, 0] <= x + w)
                           & (hi_px[:, 1] >= y) & (lo_px[:, 1] <= y + h))
