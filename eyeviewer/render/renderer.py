@@ -490,8 +490,10 @@ class EyeRenderer:
         a texel-for-texel copy pass (any offset, any target; colour only).
         """
         if not self.cache_static or not target.glo:
-            # the window's own framebuffer: measured under Xvfb, the copy pass is
-            # no faster there than drawing the far skin (12.4 vs 12.0 ms a frame)
+            # the window's own framebuffer (the viewer's compare mode draws both
+            # pairs into it) gets no cache: measured under Xvfb, the copy pass was
+            # no faster there than drawing the far skin (12.4 vs 12.0 ms a frame).
+            # A single pair goes through an off-screen buffer of its own instead.
             return None
         size = (int(vp[2]), int(vp[3]))
         if self._far.get("size") != size:
