@@ -149,7 +149,7 @@ class Gui:
     cursor: tuple[float, float] = (0.0, 0.0)
     layout: panels.Layout | None = None
     target: EyeTarget | None = None
-    view: EyeTarget | None = None      # exact-size buffer of a single eye view
+    views: list = field(default_factory=list)   # exact-size buffers, one per eye view
 
 
 # ------------------------------------------------------------------- keys
@@ -323,7 +323,7 @@ def open_window(app: AppState, size: tuple[int, int] = (1280, 720), title: str =
         _KEYS.update(_key_map())
     eyes = EyeRenderer(ctx, eyes=2, plane_distance_m=app.sides[0].params.geometry.plane_distance_m)
     gui = Gui(window, ctx, eyes, ImguiRenderer(ctx), imgui_ctx, implot_ctx, target=EyeTarget(ctx),
-              view=EyeTarget(ctx, exact=True))
+              views=[EyeTarget(ctx, exact=True) for _ in range(2)])
     _install_callbacks(gui, app)
     return gui
 
@@ -331,7 +331,7 @@ def open_window(app: AppState, size: tuple[int, int] = (1280, 720), title: str =
 def close_window(gui: Gui) -> None:
     """Release every GL object, then the imgui contexts and the window."""
     gui.imgui_renderer.release()
-    for t in (gui.target, gui.view):
+    for t in (gui.target, *gui.views):
         if t is not None:
             t.release()
     release = getattr(gui.eyes, "release", None)
@@ -345,19 +345,19 @@ def close_window(gui: Gui) -> None:
 
 # ------------------------------------------------------------------- frame
 def draw_eyes(gui: Gui, app: AppState, lay: panels.Layout, fb_h: int) -> None:
-    """The eye pair(s).  At render scale 1: one pair through its exact-size
-    buffer (redrawn where it changed, copied into the window), two pairs
-    (compare mode) straight into the window; else into the off-screen target at
-    ``app.render_scale`` and scaled up."""
+    """The eye pair(s).  At render scale 1: each pair through its own exact-size
+    buffer (the static skin copied in, the lids and eyes redrawn), shown in the
+    window; else into the off-screen target at ``app.render_scale`` and scaled up."""
     sc = fb_scale(gui)
     views = [(side, gl_viewport(r, fb_h, sc)) for side, r in zip(app.placement(), lay.eyes)]
     k = app.render_scale
-    if (k >= 0.999 or gui.target is None) and len(views) == 1 and gui.view is not None:
-        side, vp = views[0]
-        fbo = gui.view.ensure(vp[2], vp[3])
-        gui.eyes.render(app.display_state(side), fbo, show_look_point=True, reuse=True)
+    if (k >= 0.999 or gui.target is None) and len(views) <= len(gui.views):
+        for (side, vp), view in zip(views, gui.views):
+            fbo = view.ensure(vp[2], vp[3])
+            gui.eyes.render(app.display_state(side), fbo, show_look_point=True, reuse=True)
         gui.ctx.screen.use()
-        gui.view.show((0, 0, vp[2], vp[3]), vp)
+        for (side, vp), view in zip(views, gui.views):
+            view.show((0, 0, vp[2], vp[3]), vp)
         return
     if k >= 0.999 or gui.target is None:
         for side, vp in views:

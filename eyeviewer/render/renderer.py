@@ -24,6 +24,9 @@ LOOK_HALF_WIDTH_DEG = 20.0
 #: the region that the camera keeps in view (mm, width x height) for 2 eyes / 1 eye
 FRAME_MM = {2: (104.0, 44.0), 1: (44.0, 30.0)}
 CLEAR_RGB = (0.06, 0.045, 0.04)
+#: static-skin images kept, one per viewport size (the viewer's compare mode
+#: shows two pairs whose sizes can differ by a pixel)
+FAR_CACHE_SIZES = 2
 
 Viewport = tuple[int, int, int, int]
 
@@ -171,7 +174,7 @@ class EyeRenderer:
         self._tex_iris = self._texture(textures.iris_texture(), mipmaps=False, repeat_y=False)
         self._tex_sclera = self._texture(textures.sclera_texture(), mipmaps=False, repeat_y=False)
         self._centres_mm = rig.eye_centres_m(self.eyes) * 1000.0
-        self._far: dict[str, Any] = {}       # cached static skin, one target size
+        self._far: dict[tuple[int, int], dict[str, Any]] = {}   # static skin per size
         #: cache the static skin for off-screen targets (False: draw it every frame)
         self.cache_static = True
         self._eye_rects: dict[tuple[int, int], tuple[int, int, int, int]] = {}
@@ -292,12 +295,12 @@ class EyeRenderer:
             # per size; copied in whole (on llvmpipe a plain copy is a memcpy,
             # 3x cheaper than a scissored one), colour and depth
             ctx.scissor = None
-            ctx.copy_framebuffer(target, cache)
+            ctx.copy_framebuffer(target, cache["fbo"])
             target.use()
             ctx.viewport = vp
         elif cache is not None:         # a sub-viewport: colour copied, depth drawn
             ctx.disable(ctx.DEPTH_TEST)
-            self._far["color"].use(2)
+            cache["color"].use(2)
             self._set(self.programs["copy"], {"u_image": 2, "u_offset": (vp[0], vp[1])})
             self._copy_vao.render(vertices=3)
             ctx.enable(ctx.DEPTH_TEST)
@@ -479,8 +482,10 @@ class EyeRenderer:
             self._n_draw.append(len(tris))
         return openings
 
-    def _far_cache(self, target: Any, vp: Viewport, mvp: tuple[float, ...]) -> Any | None:
-        """A framebuffer holding the static skin for a viewport's size, or None:
+    def _far_cache(self, target: Any, vp: Viewport, mvp: tuple[float, ...]
+                   ) -> dict[str, Any] | None:
+        """A framebuffer (``fbo``, ``color``, ``depth``) holding the static skin for a
+        viewport's size (the last :data:`FAR_CACHE_SIZES` sizes kept), or None:
         colour of all the skin (the lid skin plain, as outside the lid band),
         depth of all but the lid skin (the eyes must show through the fissures).
 
@@ -496,12 +501,12 @@ class EyeRenderer:
             # A single pair goes through an off-screen buffer of its own instead.
             return None
         size = (int(vp[2]), int(vp[3]))
-        if self._far.get("size") != size:
-            for key in ("fbo", "color", "depth"):
-                obj = self._far.pop(key, None)
-                if obj is not None:
-                    self._res.remove(obj)
-                    release_framebuffer(obj) if key == "fbo" else obj.release()
+        if size not in self._far:
+            while len(self._far) >= FAR_CACHE_SIZES:      # the oldest size goes
+                old = self._far.pop(next(iter(self._far)))
+                for key in ("fbo", "color", "depth"):
+                    self._res.remove(old[key])
+                    release_framebuffer(old[key]) if key == "fbo" else old[key].release()
             self._drawn = None
             ctx = self.ctx
             color = self._keep(ctx.texture(size, 4))
@@ -522,10 +527,10 @@ class EyeRenderer:
             for vao in (far_vao, ring_vao):   # depth: not the lid skin (eyes show there)
                 vao.render()
             fbo.color_mask = (True, True, True, True)
-            self._far = {"size": size, "fbo": fbo, "color": color, "depth": depth}
+            self._far[size] = {"fbo": fbo, "color": color, "depth": depth}
             target.use()
             ctx.viewport = vp
-        return self._far["fbo"]
+        return self._far[size]
 
     # ------------------------------------------------------- look point <-> px
     def _scale(self, viewport: Viewport) -> float:
