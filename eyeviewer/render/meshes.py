@@ -142,25 +142,6 @@ def lid_margins_deg(s: NDArray[np.float64], openness: float, follow_deg: float
     return np.where(out, -90.0, up), np.where(out, 90.0, lo)
 
 
-def lid_reach_deg(follow_deg: float) -> tuple[tuple[float, float], tuple[float, float]]:
-    """Bounds on where the lids can change the image, in lid angle (deg) for any
-    openness: ``(opening, band)``.
-
-    ``opening`` bounds the fissure (the only place an eye shows): the upper
-    margin never rises above ``U_TOP + max(f, 0)`` and the lower never sinks
-    below ``L_BOT + 0.4 min(f, 0)`` (``lid_margins`` in ``lids.glsl``: the
-    follow term is ``f sqrt(w)``, 0.4 of it on the lower lid and the canthi).
-    ``band`` adds what the skin shader draws beyond the margins: the lower rim
-    and lash line (1.6 deg) and the lashes (9 deg above the upper margin).
-    Outside the band the skin is plain (the far-skin colour).  Half a degree
-    of slack on every side covers rounding.
-    """
-    f = float(follow_deg)
-    lo = LID_L_BOT + 0.4 * min(f, 0.0) - 0.5
-    up = LID_U_TOP + max(f, 0.0) + 0.5
-    return (lo, up), (lo - 1.6, up + 9.0)
-
-
 def _eyebrows(X: NDArray[np.float64], Y: NDArray[np.float64], centres_x: tuple[float, ...],
               albedo: NDArray[np.float64], rng: np.random.Generator) -> NDArray[np.float64]:
     """Darken the albedo where the eyebrows grow (soft, with uneven density)."""

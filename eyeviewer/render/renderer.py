@@ -141,8 +141,8 @@ class EyeRenderer:
         self._skin_vaos = []
         box, ring = meshes.split_fissure(sv, near, self.eyes)
         self._box_points_idx = np.unique(box)
-        # lid coordinates of each lid-skin triangle, for the rectangles that the
-        # lids can reach in a frame (:meth:`_lid_rects`)
+        # lid coordinates of each lid-skin triangle: which ones a frame's lid
+        # passes need (:meth:`_lid_draws`)
         ls, lphi, leye = meshes.lid_coordinates(sv[:, :3].astype(np.float64), self.eyes)
         self._box_tris = box
         self._tri_s = (ls[box].min(axis=1), ls[box].max(axis=1))
@@ -151,10 +151,11 @@ class EyeRenderer:
         self._skin_xyz = sv[:, :3].astype(np.float64)
         self._screen: dict[Any, NDArray[np.float64]] = {}    # per viewport size
         # far: static (cached per size); ring: near the eyes but out of the lids'
-        # reach (cheap shader, drawn for its depth); box: the lids (lid shader);
-        # plain box: the lid skin without lids (the cached image outside the band)
-        for prog, tris in ((self.programs["skin_far"], far), (self.programs["skin_far"], ring),
-                           (self.programs["skin"], box), (self.programs["skin_far"], box)):
+        # reach (cheap shader, drawn for its depth); plain: the lid skin without
+        # lids (cached, and under the fissures); the lid shader draws the lid
+        # skin's triangles that a frame needs through the dynamic buffers below
+        for tris in (far, ring, box):
+            prog = self.programs["skin_far"]
             ibo = self._keep(ctx.buffer(tris.tobytes()))
             self._skin_vaos.append(self._keep(ctx.vertex_array(
                 prog, [(self._skin_vbo, "3f 3f", "in_pos", "in_colour")], ibo, 4)))
@@ -284,7 +285,7 @@ class EyeRenderer:
 
         self._tex_iris.use(0)
         self._tex_sclera.use(1)
-        far_vao, ring_vao, _, _ = self._skin_vaos
+        far_vao, ring_vao, plain_vao = self._skin_vaos
         skin = self.programs["skin"]
         # what the lids reach this frame: the lid shader runs on the triangles
         # near the margins only (elsewhere the lid skin is plain, as cached, or
@@ -316,7 +317,7 @@ class EyeRenderer:
             # image has it: seen at the few pixels of a canthus beyond the globe
             target.depth_mask = False
             ctx.scissor = _intersect(_union(*openings), rect)
-            self._skin_vaos[3].render()
+            plain_vao.render()
             target.depth_mask = True
         ctx.scissor = rect
         self._set(skin, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids), "u_pass": 0})
@@ -519,7 +520,7 @@ class EyeRenderer:
             fbo.clear(*CLEAR_RGB, 1.0, depth=1.0)
             ctx.enable(ctx.DEPTH_TEST)
             self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": 0})
-            far_vao, ring_vao, _, plain_vao = self._skin_vaos
+            far_vao, ring_vao, plain_vao = self._skin_vaos
             for vao in (far_vao, ring_vao, plain_vao):   # colour: all, the lid skin plain
                 vao.render()
             fbo.color_mask = (False, False, False, False)     # (clear masks it too)
