@@ -17,6 +17,8 @@ float lid_phi(vec3 d) { return degrees(atan(d.y, max(d.z, 1e-3))); }
 float p34(float x) { float r = sqrt(x); return r * sqrt(r); }   // x^0.75
 
 // upper and lower margins (deg) at lateral offset s for lid state l
+// (copied in eyeviewer/render/meshes.py, lid_margins_deg, which picks the
+// triangles a frame draws; change both: a render test compares the images)
 vec2 lid_margins(float s, vec4 l) {
     float u = s > 0.0 ? s / W_LAT : s / W_MED;          // -1 medial canthus .. +1 lateral
     float w = max(1.0 - u * u, 0.0);
