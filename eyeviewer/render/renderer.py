@@ -27,6 +27,8 @@ CLEAR_RGB = (0.06, 0.045, 0.04)
 #: static-skin images kept, one per viewport size (the viewer's compare mode
 #: shows two pairs whose sizes can differ by a pixel)
 FAR_CACHE_SIZES = 2
+#: per-size geometry kept (a resized window makes a new size every frame)
+GEOMETRY_SIZES = 4
 
 Viewport = tuple[int, int, int, int]
 
@@ -149,13 +151,15 @@ class EyeRenderer:
         self._tri_phi = (lphi[box].min(axis=1), lphi[box].max(axis=1))
         self._tri_eye = leye[box[:, 0]]
         self._skin_xyz = sv[:, :3].astype(np.float64)
-        self._screen: dict[Any, NDArray[np.float64]] = {}    # per viewport size
+        #: per viewport size: skin vertices in pixels, lid-triangle pixel bounds,
+        #: the lid region (:meth:`_geometry`); the last GEOMETRY_SIZES sizes kept
+        self._sized: dict[tuple[int, int], dict[str, Any]] = {}
         # far: static (cached per size); ring: near the eyes but out of the lids'
         # reach (cheap shader, drawn for its depth); plain: the lid skin without
         # lids (cached, and under the fissures); the lid shader draws the lid
         # skin's triangles that a frame needs through the dynamic buffers below
+        prog = self.programs["skin_far"]
         for tris in (far, ring, box):
-            prog = self.programs["skin_far"]
             ibo = self._keep(ctx.buffer(tris.tobytes()))
             self._skin_vaos.append(self._keep(ctx.vertex_array(
                 prog, [(self._skin_vbo, "3f 3f", "in_pos", "in_colour")], ibo, 4)))
@@ -178,7 +182,6 @@ class EyeRenderer:
         self._far: dict[tuple[int, int], dict[str, Any]] = {}   # static skin per size
         #: cache the static skin for off-screen targets (False: draw it every frame)
         self.cache_static = True
-        self._eye_rects: dict[tuple[int, int], tuple[int, int, int, int]] = {}
         #: ((target glo, viewport), dot rect) of the last frame drawn with reuse
         self._drawn: tuple[Any, Viewport | None] | None = None
         self.last_dirty: Viewport = (0, 0, 0, 0)
@@ -203,10 +206,14 @@ class EyeRenderer:
                 u.value = value
 
     # ---------------------------------------------------------------- camera
-    def _viewproj(self, w: int, h: int) -> NDArray[np.float32]:
+    def _half_height_mm(self, w: int, h: int) -> float:
+        """Half the height (mm) the camera shows at the face, for a w x h view."""
         fw, fh = FRAME_MM[self.eyes]
+        return max(fh / 2.0, fw / 2.0 * max(h, 1) / max(w, 1))
+
+    def _viewproj(self, w: int, h: int) -> NDArray[np.float32]:
         aspect = w / max(h, 1)
-        half_h = max(fh / 2.0, fw / 2.0 / aspect)
+        half_h = self._half_height_mm(w, h)
         dist = CAMERA_MM - 12.0                      # to the front of the face
         fovy = 2.0 * math.atan(half_h / dist)
         proj = perspective(fovy, aspect, CAMERA_MM - 200.0, CAMERA_MM + 200.0)
@@ -254,17 +261,20 @@ class EyeRenderer:
         whole = (cache is not None and not _multisampled(target)
                  and tuple(vp) == (0, 0, *(int(v) for v in target.size)))
         key = (target.glo, tuple(vp))
-        dot = (self._dot_rect(state, vp) if show_look_point and not ids else None)
+        dot = self._dot(state, vp) if show_look_point and not ids else None
+        dot_rect = dot[1] if dot is not None else None
         incremental = (reuse and whole and self._drawn is not None
                        and self._drawn[0] == key)
         if incremental:
             # outside the eyes' region the target still holds the static skin
             # (and maybe last frame's dot): restore and redraw only the union
-            rect = _union(self._eye_rect(vp, mvp), dot, self._drawn[1])
+            x, y, w, h = self._geometry(vp, mvp)["lid_box"]
+            lids_rect = _clip_rect((vp[0] + x, vp[1] + y, vp[0] + x + w, vp[1] + y + h), vp)
+            rect = _union(lids_rect, dot_rect, self._drawn[1])
         else:
             rect = vp
         self.last_dirty = rect
-        self._drawn = (key, dot) if (reuse and whole) else None
+        self._drawn = (key, dot_rect) if (reuse and whole) else None
         ctx.viewport = vp
         ctx.scissor = rect
         if clear and not whole:
@@ -290,7 +300,9 @@ class EyeRenderer:
         # what the lids reach this frame: the lid shader runs on the triangles
         # near the margins only (elsewhere the lid skin is plain, as cached, or
         # the eye shows), the eyes in the fissures' rectangles
-        openings = self._lid_draws(vp, mvp, openness, follow, plain_cached=cache is not None)
+        openings, n_draw = self._lid_draws(vp, mvp, openness, follow,
+                                           plain_cached=cache is not None)
+        self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
         if whole:
             # the skin that never changes (all but the lid band) was drawn once
             # per size; copied in whole (on llvmpipe a plain copy is a memcpy,
@@ -307,10 +319,8 @@ class EyeRenderer:
             ctx.enable(ctx.DEPTH_TEST)
             # the skin around the eyes first: its depth culls the hidden
             # parts of the eyeballs before they are shaded
-            self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
             ring_vao.render()
         else:
-            self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
             far_vao.render()
             ring_vao.render()
             # the plain lid skin under the fissures (colour only), as the cached
@@ -321,11 +331,10 @@ class EyeRenderer:
             target.depth_mask = True
         ctx.scissor = rect
         self._set(skin, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids), "u_pass": 0})
-        if self._n_draw[0]:
-            self._dyn[0][1].render(vertices=3 * self._n_draw[0])
-        if self._n_draw[2]:
-            self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
-            self._dyn[2][1].render(vertices=3 * self._n_draw[2])
+        if n_draw[0]:
+            self._dyn[0][1].render(vertices=3 * n_draw[0])
+        if n_draw[2]:
+            self._dyn[2][1].render(vertices=3 * n_draw[2])
 
         eye_prog = self.programs["eye"]
         self._set(eye_prog, {"u_viewproj": mvp, "u_lid": lids, "u_ids": int(ids),
@@ -347,14 +356,12 @@ class EyeRenderer:
         ctx.depth_func = "<"
         self._set(skin, {"u_pass": 1})
         ctx.scissor = rect
-        if self._n_draw[1]:
-            self._dyn[1][1].render(vertices=3 * self._n_draw[1])
+        if n_draw[1]:
+            self._dyn[1][1].render(vertices=3 * n_draw[1])
 
         if dot is not None:
             ctx.disable(ctx.DEPTH_TEST)
-            px, py = self.look_point_to_pixel(state.target_x_deg, state.target_y_deg, vp,
-                                              target_height=self._fb_height)
-            r_px = self._dot_radius(vp)
+            (px, py, r_px), _ = dot
             gx = px - vp[0]
             gy = (self._fb_height - py) - vp[1]      # GL y inside the viewport
             self._set(self.programs["dot"], {
@@ -367,28 +374,18 @@ class EyeRenderer:
         ctx.disable(ctx.DEPTH_TEST)
         ctx.scissor = None
 
-    @staticmethod
-    def _dot_radius(vp: Viewport) -> float:
-        return max(4.0, 0.011 * vp[2]) + 1.5
-
-    def _dot_rect(self, state: Any, vp: Viewport) -> Viewport:
-        """GL-pixel rectangle that the look-point dot covers (its quad, plus a pixel)."""
+    def _dot(self, state: Any, vp: Viewport
+             ) -> tuple[tuple[float, float, float], Viewport]:
+        """The look-point dot: ``((px, py, radius), rect)``: its centre in window
+        pixels (y down), its radius, and the GL-pixel rectangle its quad covers
+        (plus a pixel)."""
         px, py = self.look_point_to_pixel(state.target_x_deg, state.target_y_deg, vp,
                                           target_height=self._fb_height)
+        r_px = max(4.0, 0.011 * vp[2]) + 1.5
         gy = self._fb_height - py
-        r = self._dot_radius(vp) + 1.0
-        return _clip_rect((math.floor(px - r), math.floor(gy - r),
-                           math.ceil(px + r), math.ceil(gy + r)), vp)
-
-    def _screen_px(self, size: tuple[int, int], mvp: tuple[float, ...]) -> NDArray[np.float64]:
-        """Skin vertices in viewport pixels ``(N, 2)`` (x right, y up), per size."""
-        if size not in self._screen:
-            p = self._skin_xyz
-            m = np.asarray(mvp, np.float64).reshape(4, 4).T
-            h = np.c_[p, np.ones(len(p))] @ m.T
-            ndc = h[:, :2] / h[:, 3:4]
-            self._screen[size] = (ndc + 1.0) / 2.0 * np.array(size, np.float64)
-        return self._screen[size]
+        r = r_px + 1.0
+        return (px, py, r_px), _clip_rect((math.floor(px - r), math.floor(gy - r),
+                                           math.ceil(px + r), math.ceil(gy + r)), vp)
 
     @staticmethod
     def _bbox(px: NDArray[np.float64], vp: Viewport) -> Viewport:
@@ -400,36 +397,36 @@ class EyeRenderer:
         return _clip_rect((vp[0] + math.floor(lo[0]) - 2, vp[1] + math.floor(lo[1]) - 2,
                            vp[0] + math.ceil(hi[0]) + 2, vp[1] + math.ceil(hi[1]) + 2), vp)
 
-    def _eye_rect(self, vp: Viewport, mvp: tuple[float, ...]) -> Viewport:
-        """GL-pixel rectangle (inside ``vp``) holding everything a state can change:
-        the projection of the lid skin (the box around each fissure).
-
+    def _geometry(self, vp: Viewport, mvp: tuple[float, ...]) -> dict[str, Any]:
+        """Per viewport size (the view-projection depends on nothing else):
+        ``px`` the skin vertices in viewport pixels ``(N, 2)`` (x right, y up),
+        ``tri_lo``/``tri_hi`` each lid-skin triangle's pixel bounds, and
+        ``lid_box`` ``(x, y, w, h)`` in viewport pixels, holding everything a state
+        can change: the projection of the lid skin (the box around each fissure).
         Outside it a frame is the static skin alone: the lid shell encloses each
         eyeball in every rotation (:mod:`eyeviewer.render.meshes`), so an eye is
-        seen only through a fissure.  Made once per viewport size.
+        seen only through a fissure.
         """
         size = (int(vp[2]), int(vp[3]))
-        if size not in self._eye_rects:
-            self._eye_rects[size] = self._bbox(self._screen_px(size, mvp)[self._box_points_idx],
-                                               (0, 0, *size))
-        x, y, w, h = self._eye_rects[size]
-        return _clip_rect((vp[0] + x, vp[1] + y, vp[0] + x + w, vp[1] + y + h), vp)
-
-    def _tri_px_bounds(self, size: tuple[int, int], px: NDArray[np.float64]
-                       ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Per lid-skin triangle, its pixel bounding box (lower, upper corners), per size."""
-        key = ("tri", size)
-        if key not in self._screen:
-            tp = px[self._box_tris]                       # (T, 3, 2) viewport pixels
-            self._screen[key] = np.stack([tp.min(axis=1), tp.max(axis=1)])
-        lo, hi = self._screen[key]
-        return lo, hi
+        g = self._sized.pop(size, None)
+        if g is None:
+            while len(self._sized) >= GEOMETRY_SIZES:
+                self._sized.pop(next(iter(self._sized)))
+            m = np.asarray(mvp, np.float64).reshape(4, 4).T
+            h = np.c_[self._skin_xyz, np.ones(len(self._skin_xyz))] @ m.T
+            px = (h[:, :2] / h[:, 3:4] + 1.0) / 2.0 * np.array(size, np.float64)
+            tp = px[self._box_tris]                       # (T, 3, 2)
+            g = {"px": px, "tri_lo": tp.min(axis=1), "tri_hi": tp.max(axis=1),
+                 "lid_box": self._bbox(px[self._box_points_idx], (0, 0, *size))}
+        self._sized[size] = g                             # (most recent last)
+        return g
 
     def _lid_draws(self, vp: Viewport, mvp: tuple[float, ...], openness: float,
-                   follow_deg: float, plain_cached: bool) -> list[Viewport]:
-        """Choose this frame's lid-skin triangles for the two lid passes (written
-        to the dynamic index buffers, counts in ``self._n_draw``) and return each
-        eye's fissure rectangle (GL pixels): where an eye can show.
+                   follow_deg: float, plain_cached: bool) -> tuple[list[Viewport], list[int]]:
+        """Choose this frame's lid-skin triangles for the lid passes, write them to
+        the dynamic index buffers and return ``(openings, counts)``: each eye's
+        fissure rectangle (GL pixels: where an eye can show) and the triangle
+        counts for pass 0, pass 1 and the plain skin drawn for depth only.
 
         Margins from :func:`eyeviewer.render.meshes.lid_margins_deg` at the ends
         of each triangle's lateral range (and the canthus, if inside it), with
@@ -446,14 +443,13 @@ class EyeRenderer:
             pts.append(np.where((s0 < edge) & (edge < s1), edge, s0))
         up, lo = meshes.lid_margins_deg(np.stack(pts), openness, follow_deg)
         u0, u1, l0, l1 = up.min(0), up.max(0), lo.min(0), lo.max(0)
-        fw, fh = FRAME_MM[self.eyes]
-        half_h = max(fh / 2.0, fw / 2.0 * vp[3] / max(vp[2], 1))    # as in _viewproj
-        mm_px = 2.0 * half_h / max(vp[3], 1)
+        mm_px = 2.0 * self._half_height_mm(vp[2], vp[3]) / max(vp[3], 1)
         aa = 4.0 * math.degrees(mm_px / meshes.R_LID)   # the fissure edge's AA width, and more
         slack = 0.5
         reach = (p1 > l0 - slack) & (p0 < u1 + slack) & (u1 > l0)      # can show the eye
         deep = (p0 > l1 + slack) & (p1 < u0 - slack)                    # all of it does
-        px = self._screen_px((int(vp[2]), int(vp[3])), mvp)
+        geo = self._geometry(vp, mvp)
+        px = geo["px"]
         openings = [self._bbox(px[self._box_tris[reach & (self._tri_eye == i)].ravel()], vp)
                     for i in range(self.eyes)]
         draw0 = ~deep
@@ -463,8 +459,7 @@ class EyeRenderer:
             # lashes 9 above the upper one; beyond, the lid skin is plain, but in
             # the fissures' rectangles its depth must still hide the eye (the
             # far-skin shader gives the same colour, cheaply)
-            lo_px, hi_px = self._tri_px_bounds((int(vp[2]), int(vp[3])), px)
-            lo_px, hi_px = lo_px + vp[:2], hi_px + vp[:2]
+            lo_px, hi_px = geo["tri_lo"] + vp[:2], geo["tri_hi"] + vp[:2]
             hides = np.zeros(len(lo_px), bool)
             for x, y, w, h in openings:
                 hides |= ((hi_px[:, 0] >= x) & (lo_px[:, 0] <= x + w)
@@ -475,13 +470,13 @@ class EyeRenderer:
             draw0 &= lids
         mid = (p0 > l1 + aa + slack) & (p1 < u0 - 5.5 - aa - slack)      # no edge, no lash
         draw1 = reach & ~mid
-        self._n_draw = []
+        counts = []
         for (ibo, _), sel in zip(self._dyn, (draw0, draw1, depth_only)):
             tris = np.ascontiguousarray(self._box_tris[sel], np.int32)
             if len(tris):
                 ibo.write(tris.tobytes())
-            self._n_draw.append(len(tris))
-        return openings
+            counts.append(len(tris))
+        return openings, counts
 
     def _far_cache(self, target: Any, vp: Viewport, mvp: tuple[float, ...]
                    ) -> dict[str, Any] | None:
@@ -496,10 +491,10 @@ class EyeRenderer:
         a texel-for-texel copy pass (any offset, any target; colour only).
         """
         if not self.cache_static or not target.glo:
-            # the window's own framebuffer (the viewer's compare mode draws both
-            # pairs into it) gets no cache: measured under Xvfb, the copy pass was
-            # no faster there than drawing the far skin (12.4 vs 12.0 ms a frame).
-            # A single pair goes through an off-screen buffer of its own instead.
+            # a window's own framebuffer gets no cache (nothing may be assumed
+            # about its contents): measured under Xvfb, a copy pass into it was no
+            # faster than drawing the far skin (12.4 vs 12.0 ms a frame).  The
+            # viewer draws each pair into an off-screen buffer of its own instead.
             return None
         size = (int(vp[2]), int(vp[3]))
         if size not in self._far:

@@ -372,12 +372,11 @@ def test_lid_rectangles_lose_nothing(ctx: Any, eyes: int, monkeypatch: Any) -> N
         r = t.renderer
 
         def everything(vp: Any, mvp: Any, openness: float, follow: float,
-                       plain_cached: bool) -> list[Any]:
+                       plain_cached: bool) -> tuple[list[Any], list[int]]:
             tris = np.ascontiguousarray(r._box_tris, np.int32).tobytes()
             for ibo, _ in r._dyn:
                 ibo.write(tris)
-            r._n_draw = [len(r._box_tris)] * 2 + [0]
-            return [tuple(vp)] * eyes
+            return [tuple(vp)] * eyes, [len(r._box_tris)] * 2 + [0]
         monkeypatch.setattr(r, "_lid_draws", everything)
         free = [t.render(s, show_look_point=False) for s in states]
     finally:
