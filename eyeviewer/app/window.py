@@ -351,18 +351,13 @@ def draw_eyes(gui: Gui, app: AppState, lay: panels.Layout, fb_h: int) -> None:
     sc = fb_scale(gui)
     views = [(side, gl_viewport(r, fb_h, sc)) for side, r in zip(app.placement(), lay.eyes)]
     k = app.render_scale
-    if (k >= 0.999 or gui.target is None) and len(views) <= len(gui.views):
-        for (side, vp), view in zip(views, gui.views):
+    if k >= 0.999 or gui.target is None:
+        for (side, vp), view in zip(views, gui.views):    # (one or two pairs)
             fbo = view.ensure(vp[2], vp[3])
             gui.eyes.render(app.display_state(side), fbo, show_look_point=True, reuse=True)
         gui.ctx.screen.use()
         for (side, vp), view in zip(views, gui.views):
             view.show((0, 0, vp[2], vp[3]), vp)
-        return
-    if k >= 0.999 or gui.target is None:
-        for side, vp in views:
-            gui.eyes.render(app.display_state(side), gui.ctx.screen, viewport=vp,
-                            show_look_point=True, clear=True)
         return
     x0 = min(vp[0] for _, vp in views)
     y0 = min(vp[1] for _, vp in views)
