@@ -28,16 +28,32 @@ vec4 polar(sampler2D tex, vec2 xy, float v) {
     return texture(tex, vec2(atan(xy.y, xy.x) / (2.0 * PI) + 0.5, v));
 }
 
+// distance along unit ray (o, dir) to where it enters the ball (c, r); -1: a miss
+float enter(vec3 o, vec3 dir, vec3 c, float r) {
+    vec3 oc = o - c;
+    float b = dot(oc, dir);
+    float disc = b * b - (dot(oc, oc) - r * r);
+    return disc >= 0.0 ? -b - sqrt(disc) : -1.0;
+}
+
 void main() {
     vec3 V = normalize(u_cam - v_world);                 // toward the viewer
     mat3 inv = transpose(u_rot);
     vec3 Vl = inv * V;
-    vec3 p = v_local;
+    // the globe is the union of the scleral ball and the corneal ball (whose part
+    // behind the limbus lies inside the sclera's): the view ray, from the proxy
+    // point (outside both), meets the surface where it first enters either
+    float ts = enter(v_local, -Vl, vec3(0.0), R_EYE);
+    float tc = enter(v_local, -Vl, vec3(0.0, 0.0, Z_CORNEA), R_CORNEA);
+    float t = min(ts < 0.0 ? 1e9 : ts, tc < 0.0 ? 1e9 : tc);
+    if (t > 1e8) discard;                                // beside the globe
+    vec3 p = v_local - t * Vl;
+    vec3 world = u_centre + u_rot * p;
     vec3 Ls = normalize(inv * u_key_dir);
 
     // lid shadow / occlusion on the globe, from the margins at this point
     vec4 lid = u_lid[u_eye];
-    vec3 d = v_world - u_centre;
+    vec3 d = world - u_centre;
     vec2 m = lid_margins(d.x * lid.z, lid);
     float phi = lid_phi(d);
     float s = d.x * lid.z;

@@ -36,13 +36,35 @@ Z_APEX = Z_CORNEA + R_CORNEA
 R_LID = 13.35
 
 
-def eyeball_mesh(sections: int = 40, cornea_rings: int = 6, sclera_rings: int = 11,
-                 back_deg: float = 110.0) -> trimesh.Trimesh:
-    """The front of the eyeball in eye-local mm (``+z`` optical axis): cornea cap +
-    sclera sphere up to ``back_deg`` from the axis (the rest is never seen).
+def eyeball_surface_points(step_deg: float = 0.5, back_deg: float = 110.0
+                           ) -> NDArray[np.float64]:
+    """Points on the front of the globe (eye-local mm, ``+z`` optical axis): the
+    corneal cap inside the limbus and the scleral sphere out to ``back_deg`` from
+    the axis, about ``step_deg`` apart along the profile and around the axis."""
+    a_l = math.asin(R_LIMBUS / R_CORNEA)
+    b_l = math.asin(R_LIMBUS / R_EYE)
+    a = np.linspace(0.0, a_l, max(2, int(math.degrees(a_l) / step_deg) + 1))
+    b = np.linspace(b_l, math.radians(back_deg),
+                    max(2, int((back_deg - math.degrees(b_l)) / step_deg) + 1))
+    r = np.concatenate([R_CORNEA * np.sin(a), R_EYE * np.sin(b)])
+    z = np.concatenate([Z_CORNEA + R_CORNEA * np.cos(a), R_EYE * np.cos(b)])
+    t = np.linspace(0.0, 2 * math.pi, int(360 / step_deg), endpoint=False)
+    return np.column_stack([np.outer(r, np.cos(t)).ravel(), np.outer(r, np.sin(t)).ravel(),
+                            np.repeat(z, len(t))])
 
-    Coarse on purpose: triangles are what software GL pays for, and the shaders
-    take normals and the limbus from the analytic spheres, not from the facets.
+
+def eyeball_mesh(sections: int = 12, cornea_rings: int = 2, sclera_rings: int = 4,
+                 back_deg: float = 110.0) -> trimesh.Trimesh:
+    """A coarse convex mesh that encloses the front of the eyeball (eye-local mm,
+    ``+z`` optical axis; the scleral sphere with the corneal bulge, up to
+    ``back_deg`` from the axis: the rest is never seen).
+
+    The eye shader finds the exact surface along each pixel's view ray (the
+    scleral and corneal spheres), so this mesh only has to cover the globe on
+    screen: coarse on purpose, as software GL shades the pixels along every
+    triangle edge twice.  Its vertices lie on the surface, pushed out radially
+    just enough that every point of the surface is inside (checked on a dense
+    sample of it).
     """
     a_l = math.asin(R_LIMBUS / R_CORNEA)
     b_l = math.asin(R_LIMBUS / R_EYE)
@@ -52,9 +74,18 @@ def eyeball_mesh(sections: int = 40, cornea_rings: int = 6, sclera_rings: int = 
     z = np.concatenate([Z_CORNEA + R_CORNEA * np.cos(a), R_EYE * np.cos(b)])
     r[0] = 0.0
     profile = np.column_stack([r, z])[::-1]          # from the back rim to the apex
-    mesh = trimesh.creation.revolve(profile, sections=sections)
-    mesh.merge_vertices()
-    return mesh
+    base = trimesh.creation.revolve(profile, sections=sections)
+    surface = eyeball_surface_points(back_deg=back_deg)
+    scale = 1.0
+    while True:
+        hull = trimesh.convex.convex_hull(base.vertices * scale)
+        n = hull.face_normals
+        d = np.einsum("ij,ij->i", n, hull.vertices[hull.faces[:, 0]])
+        # every surface point inside every face plane, with a margin for the
+        # points between the samples
+        if (surface @ n.T - d).max() <= -0.002:
+            return hull
+        scale += 0.002
 
 
 def _smax(a: NDArray[np.float64], b: NDArray[np.float64], k: float) -> NDArray[np.float64]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from eyeviewer.render import resources
@@ -40,5 +41,27 @@ def test_mesh_constants_match_the_shaders() -> None:
     for name in ("W_MED", "W_LAT", "U_TOP", "L_BOT", "C_MID"):
         assert lids[name] == getattr(meshes, f"LID_{name}"), name
     assert meshes.R_LID > meshes.Z_APEX        # the lid shell encloses the cornea
+
+
+def test_eyeball_proxy_encloses_the_globe() -> None:
+    """The eye shader ray-casts the analytic globe from the proxy mesh's pixels, so
+    the mesh must enclose it: every point of the surface (random points on the
+    corneal cap and the scleral sphere out to 110 deg, not the construction's own
+    samples) lies inside the convex mesh; and it stays a coarse proxy."""
+    from eyeviewer.render import meshes
     m = meshes.eyeball_mesh()
-    assert m.vertices[:, 2].max() == pytest.approx(meshes.Z_APEX)
+    assert m.is_convex and m.is_watertight
+    rng = np.random.default_rng(7)
+    n = 20000
+    phi = rng.uniform(0, 2 * np.pi, n)
+    a = rng.uniform(0, np.arcsin(meshes.R_LIMBUS / meshes.R_CORNEA), n)        # cornea
+    b = rng.uniform(np.arcsin(meshes.R_LIMBUS / meshes.R_EYE), np.radians(110), n)
+    cornea = np.c_[meshes.R_CORNEA * np.sin(a) * np.cos(phi),
+                   meshes.R_CORNEA * np.sin(a) * np.sin(phi),
+                   meshes.Z_CORNEA + meshes.R_CORNEA * np.cos(a)]
+    sclera = meshes.R_EYE * np.c_[np.sin(b) * np.cos(phi), np.sin(b) * np.sin(phi), np.cos(b)]
+    pts = np.concatenate([cornea, sclera])
+    d = np.einsum("ij,ij->i", m.face_normals, m.vertices[m.faces[:, 0]])
+    assert (pts @ m.face_normals.T - d).max() < 0.0
+    assert m.vertices[:, 2].max() > meshes.Z_APEX          # (the apex too)
+    assert len(m.faces) <= 200
