@@ -9,14 +9,16 @@ Measured side by side in one run:
    target: export time <= 1.3x the encode-only time.
 
 Usage: ``python bench/bench_render.py [--size 1280x720] [--frames 60] [--repeat 5]
-[--export-frames 150] [--export-repeat 3]``
+[--export-frames 150] [--export-repeat 5]``
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -60,6 +62,27 @@ def states(n: int, fps: int, seed: int = 0) -> list:
     return list(video.iter_states(sim, n, fps))
 
 
+def child_export(size: tuple[int, int], fps: int, n_exp: int) -> dict[str, float]:
+    """One encode-only run and one whole export of the same frames (seconds)."""
+    w, h = size
+    seq = states(n_exp, fps)
+    with OffscreenRenderer((w, h)) as r:
+        frames = [r.render(s) for s in seq]
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        video.export_frames(iter(frames), Path(tmp) / "enc.mp4", "mp4", (w, h), fps, n_exp)
+        enc = time.perf_counter() - t0
+        # the whole export as `eyeviewer export` runs it: set-up, simulate,
+        # render, read back, encode in the writer thread
+        t0 = time.perf_counter()
+        sim = Simulator(Params(), seed=0)
+        with OffscreenRenderer((w, h)) as r:
+            gen = (r.render(s) for s in video.iter_states(sim, n_exp, fps))
+            video.export_frames(gen, Path(tmp) / "exp.mp4", "mp4", (w, h), fps, n_exp)
+        exp = time.perf_counter() - t0
+    return {"encode": enc, "export": exp}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", default="1280x720")
@@ -67,9 +90,13 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--fps", type=int, default=30)
     ap.add_argument("--export-frames", type=int, default=150, help="frames in the export test")
-    ap.add_argument("--export-repeat", type=int, default=3)
+    ap.add_argument("--export-repeat", type=int, default=5)
+    ap.add_argument("--child-export", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
     w, h = (int(v) for v in a.size.split("x"))
+    if a.child_export:
+        print(json.dumps(child_export((w, h), a.fps, a.export_frames)))
+        return 0
     seq = states(a.frames, a.fps)
 
     with OffscreenRenderer((w, h)) as r:
@@ -98,38 +125,36 @@ def main() -> int:
             full.append((time.perf_counter() - t0) / len(seq))
         print(f"  (whole frames, no reuse: {1.0 / statistics.median(full):6.1f} frames/s)")
 
+    # the export in fresh processes: llvmpipe reads its thread count once, at the
+    # first GL context, and `eyeviewer export` sets it (video.EXPORT_ENV)
+    runs = {}
+    configs = [("as `eyeviewer export` runs it " + " ".join(f"{k}={v}" for k, v in
+                                                       video.EXPORT_ENV.items()), True),
+               ("with llvmpipe's thread pool (" + ", ".join(video.EXPORT_ENV) + " unset)",
+                False)]
+    for k in range(a.export_repeat):          # interleaved: the machine's speed drifts
+        for name, export_env in configs:
+            env = {key: v for key, v in os.environ.items() if key not in video.EXPORT_ENV}
+            if export_env:
+                video.apply_export_env(env)
+            cmd = [sys.executable, __file__, "--child-export", "--size", a.size,
+                   "--fps", str(a.fps), "--export-frames", str(a.export_frames)]
+            out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
+            runs.setdefault(name, []).append(json.loads(out.stdout.splitlines()[-1]))
     n_exp = a.export_frames
-    seq = states(n_exp, a.fps)
-    with OffscreenRenderer((w, h)) as r:
-        frames = [r.render(s) for s in seq]
-    enc, exp, steady = [], [], []
-    with tempfile.TemporaryDirectory() as tmp:
-        for k in range(a.export_repeat):
-            out = Path(tmp) / f"enc{k}.mp4"
-            t0 = time.perf_counter()
-            video.export_frames(iter(frames), out, "mp4", (w, h), a.fps, len(frames))
-            enc.append(time.perf_counter() - t0)
-
-            # the whole export as `eyeviewer export` runs it: set-up, simulate,
-            # render, read back, encode in the writer thread
-            out = Path(tmp) / f"exp{k}.mp4"
-            t0 = time.perf_counter()
-            sim = Simulator(Params(), seed=0)
-            with OffscreenRenderer((w, h)) as r:
-                t1 = time.perf_counter()
-                gen = (r.render(s) for s in video.iter_states(sim, n_exp, a.fps))
-                video.export_frames(gen, out, "mp4", (w, h), a.fps, n_exp)
-                t2 = time.perf_counter()
-            exp.append(t2 - t0)
-            steady.append(t2 - t1)
-    e, x, xs = statistics.median(enc), statistics.median(exp), statistics.median(steady)
-    print(f"encode only ({n_exp} frames {w}x{h}, libx264 {video.H264_OPTIONS}): {e:6.2f} s "
-          f"({n_exp / e:5.1f} frames/s)")
-    print(f"whole export (set-up + simulate + render + encode, overlapped): {x:6.2f} s "
-          f"({n_exp / x:5.1f} frames/s); without the {x - xs:.2f} s GL set-up: {xs:6.2f} s")
-    print(f"export / encode-only = {x / e:4.2f}x (steady state {xs / e:4.2f}x); target <= 1.3x: "
-          f"{'OK' if x / e <= 1.3 else 'MISSED'}  (medians of {a.export_repeat} runs; "
-          f"CPUs free now {parallel_capacity():.2f})")
+    print(f"export of {n_exp} frames {w}x{h} against encoding the same frames alone "
+          f"(libx264 {video.H264_OPTIONS}), each pair in one process; medians of "
+          f"{a.export_repeat} runs:")
+    for name, rs in runs.items():
+        e = statistics.median(r["encode"] for r in rs)
+        x = statistics.median(r["export"] for r in rs)
+        ratio = statistics.median(r["export"] / r["encode"] for r in rs)
+        lo = min(r["export"] / r["encode"] for r in rs)
+        hi = max(r["export"] / r["encode"] for r in rs)
+        print(f"  {name}:\n    encode only {e:5.2f} s, whole export (set-up + simulate + "
+              f"render + encode, overlapped) {x:5.2f} s: export / encode-only = {ratio:4.2f}x "
+              f"({lo:4.2f}-{hi:4.2f}); target <= 1.3x: {'OK' if ratio <= 1.3 else 'MISSED'}")
+    print(f"  (CPUs free now {parallel_capacity():.2f})")
     return 0
 
 

@@ -25,6 +25,20 @@ VIDEO_SUFFIXES = (".mp4",)
 H264_OPTIONS = {"crf": "20", "preset": "medium"}
 #: encoder threads (0: libx264 decides, about 1.5 per CPU)
 H264_THREADS = 0
+#: set for ``eyeviewer export`` unless the user's environment sets them (they must
+#: be set before the process's first GL context).  ``LP_NUM_THREADS=0``: Mesa's
+#: software rasterizer (llvmpipe) draws in the calling thread instead of its own
+#: thread pool: the encoder already keeps the CPUs busy, and the pool costs more
+#: CPU for the same frames (150 frames at 1280x720: 1.23 s vs 1.17 s of CPU
+#: alone, and the export took 3.17 s vs 2.71 s beside the encoder; see
+#: bench/bench_render.py, which measures both).  No effect on other GL drivers.
+EXPORT_ENV = {"LP_NUM_THREADS": "0"}
+
+
+def apply_export_env(environ: Any) -> None:
+    """Set :data:`EXPORT_ENV` in ``environ`` (``os.environ``) where it is unset."""
+    for key, value in EXPORT_ENV.items():
+        environ.setdefault(key, value)
 
 
 class ExportError(Exception):
@@ -227,6 +241,8 @@ def run_export(args: Any, params: Any, source: Any) -> int:
     sim = Simulator(params, seed=args.seed, source=source)
     blocks: list[Any] = []
 
+    import os
+    apply_export_env(os.environ)
     try:
         from ..render import OffscreenRenderer
         renderer = OffscreenRenderer((w, h), eyes=1 if args.single_eye else 2,

@@ -53,6 +53,7 @@ def eyeball_surface_points(step_deg: float = 0.5, back_deg: float = 110.0
                             np.repeat(z, len(t))])
 
 
+@functools.lru_cache(maxsize=2)
 def eyeball_mesh(sections: int = 12, cornea_rings: int = 2, sclera_rings: int = 4,
                  back_deg: float = 110.0) -> trimesh.Trimesh:
     """A coarse convex mesh that encloses the front of the eyeball (eye-local mm,
@@ -74,18 +75,16 @@ def eyeball_mesh(sections: int = 12, cornea_rings: int = 2, sclera_rings: int = 
     z = np.concatenate([Z_CORNEA + R_CORNEA * np.cos(a), R_EYE * np.cos(b)])
     r[0] = 0.0
     profile = np.column_stack([r, z])[::-1]          # from the back rim to the apex
-    base = trimesh.creation.revolve(profile, sections=sections)
-    surface = eyeball_surface_points(back_deg=back_deg)
-    scale = 1.0
-    while True:
-        hull = trimesh.convex.convex_hull(base.vertices * scale)
-        n = hull.face_normals
-        d = np.einsum("ij,ij->i", n, hull.vertices[hull.faces[:, 0]])
-        # every surface point inside every face plane, with a margin for the
-        # points between the samples
-        if (surface @ n.T - d).max() <= -0.002:
-            return hull
-        scale += 0.002
+    hull = trimesh.convex.convex_hull(trimesh.creation.revolve(profile, sections=sections).vertices)
+    # scaled by k about the centre, a face plane n.x = d moves to n.x = k d: the
+    # smallest k that leaves every surface sample inside every plane, with a
+    # margin for the surface between the samples (0.21 mm apart at most: it rises
+    # less than 0.001 mm above their planes)
+    n = hull.face_normals
+    d = np.einsum("ij,ij->i", n, hull.vertices[hull.faces[:, 0]])
+    reach = (eyeball_surface_points(1.0, back_deg) @ n.T).max(axis=0)
+    hull.apply_scale(float(((reach + 0.002) / d).max()))
+    return hull
 
 
 def _smax(a: NDArray[np.float64], b: NDArray[np.float64], k: float) -> NDArray[np.float64]:

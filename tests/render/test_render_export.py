@@ -18,6 +18,14 @@ pytestmark = pytest.mark.gl
 SIZE = (160, 90)
 
 
+@pytest.fixture(autouse=True)
+def _own_environment(monkeypatch: Any) -> None:
+    """``eyeviewer export`` sets its environment defaults (video.EXPORT_ENV) in
+    ``os.environ``; run in-process here, they are undone after each test."""
+    for key in video.EXPORT_ENV:
+        monkeypatch.delenv(key, raising=False)
+
+
 def reference_frames(n: int, fps: int, seed: int, dot: bool = False) -> list[np.ndarray]:
     """The frames export should produce, rendered directly (look point dot only
     with --look-point)."""
@@ -127,3 +135,12 @@ def test_frame_times_and_counts() -> None:
     sim = Simulator(Params(), seed=1)
     times = [s.t_s for s in video.iter_states(sim, 4, 25)]
     assert times == pytest.approx([0.0, 0.04, 0.08, 0.12])
+
+
+def test_export_environment_defaults_yield_to_the_user() -> None:
+    env = {"LP_NUM_THREADS": "3"}
+    video.apply_export_env(env)
+    assert env == {"LP_NUM_THREADS": "3"}            # the user's setting stands
+    env = {}
+    video.apply_export_env(env)
+    assert env == {"LP_NUM_THREADS": "0"}            # else llvmpipe draws in our thread
