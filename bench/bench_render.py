@@ -63,24 +63,34 @@ def states(n: int, fps: int, seed: int = 0) -> list:
 
 
 def child_export(size: tuple[int, int], fps: int, n_exp: int) -> dict[str, float]:
-    """One encode-only run and one whole export of the same frames (seconds)."""
+    """In a fresh process: the whole export as `eyeviewer export` runs it (after the
+    imports), then encoding the same frames alone (seconds)."""
     w, h = size
-    seq = states(n_exp, fps)
-    with OffscreenRenderer((w, h)) as r:
-        frames = [r.render(s) for s in seq]
     with tempfile.TemporaryDirectory() as tmp:
+        # set-up, paid once per export: GL context, textures, meshes, programs,
+        # the first frame's shader compilation and static-skin cache
         t0 = time.perf_counter()
-        video.export_frames(iter(frames), Path(tmp) / "enc.mp4", "mp4", (w, h), fps, n_exp)
-        enc = time.perf_counter() - t0
-        # the whole export as `eyeviewer export` runs it: set-up, simulate,
-        # render, read back, encode in the writer thread
-        t0 = time.perf_counter()
+        r = OffscreenRenderer((w, h))
         sim = Simulator(Params(), seed=0)
-        with OffscreenRenderer((w, h)) as r:
-            gen = (r.render(s) for s in video.iter_states(sim, n_exp, fps))
-            video.export_frames(gen, Path(tmp) / "exp.mp4", "mp4", (w, h), fps, n_exp)
-        exp = time.perf_counter() - t0
-    return {"encode": enc, "export": exp}
+        r.render(sim.state())              # (shader variants compiled, static skin drawn)
+        t1 = time.perf_counter()
+        # simulate, render, read back, convert what changed to yuv420p, encode in
+        # the writer thread: the export's steady state (what sets its throughput)
+        gen = video.rendered_frames(r, video.iter_states(sim, n_exp, fps), "mp4")
+        video.export_frames(gen, Path(tmp) / "exp.mp4", "mp4", (w, h), fps, n_exp)
+        t2 = time.perf_counter()
+        frames = [r.render(s) for s in states(n_exp, fps)]
+        r.release()
+        yuv = video.Yuv420Frames((w, h))
+        planes = [yuv(f, None) for f in frames]
+        t0e = time.perf_counter()
+        video.export_frames(iter(frames), Path(tmp) / "enc.mp4", "mp4", (w, h), fps, n_exp)
+        enc = time.perf_counter() - t0e
+        # the encoder's own share: the same frames already converted to yuv420p
+        t0e = time.perf_counter()
+        video.export_frames(iter(planes), Path(tmp) / "x264.mp4", "mp4", (w, h), fps, n_exp)
+        x264 = time.perf_counter() - t0e
+    return {"setup": t1 - t0, "export": t2 - t1, "encode": enc, "x264": x264}
 
 
 def main() -> int:
@@ -143,17 +153,23 @@ def main() -> int:
             runs.setdefault(name, []).append(json.loads(out.stdout.splitlines()[-1]))
     n_exp = a.export_frames
     print(f"export of {n_exp} frames {w}x{h} against encoding the same frames alone "
-          f"(libx264 {video.H264_OPTIONS}), each pair in one process; medians of "
+          f"(libx264 {video.H264_OPTIONS}), each pair in one fresh process; medians of "
           f"{a.export_repeat} runs:")
     for name, rs in runs.items():
-        e = statistics.median(r["encode"] for r in rs)
-        x = statistics.median(r["export"] for r in rs)
-        ratio = statistics.median(r["export"] / r["encode"] for r in rs)
-        lo = min(r["export"] / r["encode"] for r in rs)
-        hi = max(r["export"] / r["encode"] for r in rs)
-        print(f"  {name}:\n    encode only {e:5.2f} s, whole export (set-up + simulate + "
-              f"render + encode, overlapped) {x:5.2f} s: export / encode-only = {ratio:4.2f}x "
-              f"({lo:4.2f}-{hi:4.2f}); target <= 1.3x: {'OK' if ratio <= 1.3 else 'MISSED'}")
+        med = {key: statistics.median(r[key] for r in rs) for key in rs[0]}
+        ratios = sorted(r["export"] / r["encode"] for r in rs)
+        ratio = statistics.median(ratios)
+        cold = statistics.median((r["setup"] + r["export"]) / r["encode"] for r in rs)
+        print(f"  {name}:\n"
+              f"    encode only (RGB frames) {med['encode']:5.2f} s; export (simulate + render "
+              f"+ encode, overlapped) {med['export']:5.2f} s: export / encode-only = "
+              f"{ratio:4.2f}x ({ratios[0]:4.2f}-{ratios[-1]:4.2f}); target <= 1.3x: "
+              f"{'OK' if ratio <= 1.3 else 'MISSED'}\n"
+              f"    with the export's one-time set-up ({med['setup']:4.2f} s: GL context, "
+              f"textures, programs, first frame): {cold:4.2f}x\n"
+              f"    frames given as yuv420p (no colour conversion): encode only "
+              f"{med['x264']:5.2f} s; export / that = "
+              f"{statistics.median(r['export'] / r['x264'] for r in rs):4.2f}x")
     print(f"  (CPUs free now {parallel_capacity():.2f})")
     return 0
 

@@ -13,7 +13,7 @@ import queue
 import sys
 import threading
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 from numpy.typing import NDArray
@@ -67,6 +67,7 @@ class _Writer:
     _STOP = object()
 
     def __init__(self, sink: Callable[[NDArray[np.uint8]], None], depth: int = 4) -> None:
+        """``depth``: frames the queue holds (the renderer may run that far ahead)."""
         self._sink = sink
         self._q: queue.Queue[Any] = queue.Queue(maxsize=depth)
         self.error: BaseException | None = None
@@ -120,8 +121,11 @@ class Mp4Sink:
         self._s = s
         self._k = 0
 
-    def __call__(self, rgb: NDArray[np.uint8]) -> None:
-        frame = self._av.VideoFrame.from_ndarray(rgb, format="rgb24")
+    def __call__(self, image: NDArray[np.uint8]) -> None:
+        """Encode one frame: ``(H, W, 3)`` RGB, or ``(H * 3 // 2, W)`` yuv420p planes
+        laid out as PyAV's ``to_ndarray`` gives them (:class:`Yuv420Frames`)."""
+        fmt = "rgb24" if image.ndim == 3 else "yuv420p"
+        frame = self._av.VideoFrame.from_ndarray(image, format=fmt)
         frame.pts = self._k
         self._k += 1
         for packet in self._s.encode(frame):
@@ -162,6 +166,82 @@ class PngSink:
         pass
 
 
+class Yuv420Frames:
+    """RGB frames -> yuv420p planes (the encoder's input), converting only what changed.
+
+    Consecutive exported frames differ only where the eyes and the look point are
+    (:attr:`eyeviewer.render.OffscreenRenderer.last_changed`), so only that
+    rectangle, widened by :data:`MARGIN` pixels for the chroma filter and aligned
+    to even pixels, is converted (by the same converter, FFmpeg's swscale, that
+    the encoder would use on whole RGB frames) and pasted into the last frame's
+    planes.  The planes are the same as a whole-frame conversion's, bit for bit
+    (tests/render/test_render_export.py).
+    """
+
+    #: pixels converted beyond the changed rectangle and then dropped: swscale's
+    #: chroma subsampling reads neighbours (2 suffice, measured; 8 for margin)
+    MARGIN = 8
+
+    def __init__(self, size: tuple[int, int]) -> None:
+        import av
+        self._av = av
+        w, h = size
+        if w % 2 or h % 2:
+            raise ValueError(f"yuv420p needs an even width and height, not {w}x{h}")
+        self._size = (w, h)
+        self._buf: NDArray[np.uint8] | None = None
+
+    def _convert(self, rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        frame = self._av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
+        return frame.reformat(format="yuv420p").to_ndarray()
+
+    def __call__(self, rgb: NDArray[np.uint8], changed: tuple[int, int, int, int] | None
+                 ) -> NDArray[np.uint8]:
+        """The planes ``(H * 3 // 2, W)`` of ``rgb`` (a new array), given that it
+        differs from the last frame only inside ``changed`` ``(x, y, w, h)``
+        (image pixels, top row first; None: anywhere)."""
+        w, h = self._size
+        if self._buf is None or changed is None or changed[2:] == (w, h):
+            self._buf = self._convert(rgb)
+            return self._buf.copy()
+        x, y, cw, ch = changed
+        if cw > 0 and ch > 0:
+            x0, y0 = x - x % 2, y - y % 2                      # even corners, outward
+            x1, y1 = min(w, x + cw + (x + cw) % 2), min(h, y + ch + (y + ch) % 2)
+            m = self.MARGIN
+            ax0, ay0, ax1, ay1 = max(0, x0 - m), max(0, y0 - m), min(w, x1 + m), min(h, y1 + m)
+            sub = self._convert(rgb[ay0:ay1, ax0:ax1])
+            sw, sh = ax1 - ax0, ay1 - ay0
+            buf = self._buf
+            buf[y0:y1, x0:x1] = sub[y0 - ay0:y1 - ay0, x0 - ax0:x1 - ax0]       # Y
+            for k in range(2):                                                  # U, V
+                plane = _chroma(buf, w, h, k)
+                plane[y0 // 2:y1 // 2, x0 // 2:x1 // 2] = _chroma(sub, sw, sh, k)[
+                    (y0 - ay0) // 2:(y1 - ay0) // 2, (x0 - ax0) // 2:(x1 - ax0) // 2]
+        return self._buf.copy()
+
+
+def _chroma(planes: NDArray[np.uint8], w: int, h: int, k: int) -> NDArray[np.uint8]:
+    """Chroma plane ``k`` (0: U, 1: V) of yuv420p ``planes`` as a ``(h/2, w/2)`` view."""
+    n = (h // 2) * (w // 2)
+    return planes.reshape(-1)[w * h + k * n:w * h + (k + 1) * n].reshape(h // 2, w // 2)
+
+
+def rendered_frames(renderer: Any, states: Iterable[Any], kind: str, *,
+                    show_look_point: bool = False) -> Iterator[NDArray[np.uint8]]:
+    """The frames of ``states`` as ``renderer`` (an OffscreenRenderer) draws them, in
+    the form the ``kind`` of output takes: yuv420p planes for ``"mp4"``
+    (:class:`Yuv420Frames`), RGB images for ``"png"``."""
+    if kind == "mp4":
+        yuv = Yuv420Frames(renderer.size)
+        for state in states:
+            rgb = renderer.render(state, show_look_point=show_look_point, copy=False)
+            yield yuv(rgb, renderer.last_changed)
+    else:
+        for state in states:
+            yield renderer.render(state, show_look_point=show_look_point)
+
+
 def iter_states(sim: Any, n_frames: int, fps: int) -> Iterator[Any]:
     """Eye states at the frame times ``k / fps`` (streaming; samples stay in ``sim``)."""
     yield sim.state()
@@ -198,17 +278,28 @@ def _default_mode(path: Path) -> None:
     os.chmod(path, 0o666 & ~mask)
 
 
+#: bytes of frames the writer's queue may hold (23 frames of yuv420p at 1280x720):
+#: the renderer runs ahead while the encoder is the slower one.  Measured at
+#: 1280x720, 150 frames: a queue of 16 frames exported in 0.95x the time of one of
+#: 4 (median of 4 pairs), one of 48 no faster than 16.
+QUEUE_BYTES = 32 << 20
+
+
 def _drain(frames: Iterator[NDArray[np.uint8]], sink: Any, progress: Any) -> None:
-    writer = _Writer(sink)
+    writer = None
     try:
         for img in frames:
+            if writer is None:        # the queue's depth from the frames' size
+                writer = _Writer(sink, depth=max(4, QUEUE_BYTES // max(img.nbytes, 1)))
             writer.put(img)
             if progress is not None:
                 progress.update(1)
-        writer.close()
+        if writer is not None:
+            writer.close()
         sink.close()
     except BaseException:
-        writer.close(abort=True)
+        if writer is not None:
+            writer.close(abort=True)
         sink.abort()
         raise
 
@@ -253,18 +344,19 @@ def run_export(args: Any, params: Any, source: Any) -> int:
     keep_samples = bool(getattr(args, "gaze", False))
     show_dot = bool(getattr(args, "look_point", False))
 
-    def frames() -> Iterator[NDArray[np.uint8]]:
+    def states() -> Iterator[Any]:
         for state in iter_states(sim, n, fps):
             block = sim.pop_samples()          # popped every frame: memory stays flat
             if keep_samples:
                 blocks.append(block)
-            yield renderer.render(state, show_look_point=show_dot)
+            yield state
+    frames = rendered_frames(renderer, states(), kind, show_look_point=show_dot)
 
     from tqdm import tqdm
     bar = tqdm(total=n, unit="frame", desc="export", disable=not sys.stderr.isatty(),
                leave=False)
     try:
-        export_frames(frames(), out, kind, (w, h), fps, n, progress=bar)
+        export_frames(frames, out, kind, (w, h), fps, n, progress=bar)
     except OutputError as e:
         return _fail(f"--out {out_text}: {e}")
     except OSError as e:

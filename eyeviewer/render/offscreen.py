@@ -79,6 +79,9 @@ class OffscreenRenderer:
         self._objs: list[Any] = []
         self.fbo = self._msaa = None
         self._host: NDArray[np.uint8] | None = None   # the last image read back
+        #: ``(x, y, w, h)`` in image pixels (top row first): where the image that
+        #: :meth:`render` last returned can differ from the one before it
+        self.last_changed: tuple[int, int, int, int] = (0, 0, *self.size)
         try:
             ctx = self.ctx
             w, h = self.size
@@ -98,8 +101,12 @@ class OffscreenRenderer:
             raise
 
     def render(self, state: Any, *, show_look_point: bool = True,
-               ids: bool = False) -> NDArray[np.uint8]:
-        """Render ``state``; return ``(H, W, 3) uint8``, top row first."""
+               ids: bool = False, copy: bool = True) -> NDArray[np.uint8]:
+        """Render ``state``; return ``(H, W, 3) uint8``, top row first.
+
+        ``copy=False`` returns the renderer's own image, read-only and valid
+        until the next call (no 2.7 MB copy a frame at 1280x720).
+        """
         target = self._msaa or self.fbo
         # this framebuffer is ours alone: the renderer may redraw only what changed
         self.renderer.render(state, target, show_look_point=show_look_point, ids=ids,
@@ -112,10 +119,17 @@ class OffscreenRenderer:
         x, y, dw, dh = self.renderer.last_dirty
         if self._host is None or self._msaa is not None or (dw, dh) == (w, h):
             self._host = read_rgb(self.fbo)
-        elif dw and dh:
+            self.last_changed = (0, 0, w, h)
+        else:
             # only the redrawn rectangle is read; the rest of the last image stands
-            self._host[h - (y + dh):h - y, x:x + dw] = read_rgb(self.fbo, (x, y, dw, dh))
-        return self._host.copy()
+            self._host.flags.writeable = True
+            if dw and dh:
+                self._host[h - (y + dh):h - y, x:x + dw] = read_rgb(self.fbo, (x, y, dw, dh))
+            self.last_changed = (x, h - (y + dh), dw, dh)
+        if copy:
+            return self._host.copy()
+        self._host.flags.writeable = False
+        return self._host
 
     def release(self) -> None:
         """Release the renderer, the framebuffers and the context (idempotent)."""

@@ -28,6 +28,14 @@ IPD_M = 0.063
 #: primary gaze direction in the head frame
 PRIMARY = np.array([0.0, 0.0, 1.0])
 
+# pyrr's argument-converting decorators run inspect on every call (~0.1 ms each,
+# four calls a frame); the arguments here are numpy arrays already, so the pyrr
+# functions they wrap are called directly
+_quat_from_axis = getattr(pyrr.quaternion.create_from_axis_rotation, "__wrapped__",
+                          pyrr.quaternion.create_from_axis_rotation)
+_matrix_from_quat = getattr(pyrr.matrix33.create_from_quaternion, "__wrapped__",
+                            pyrr.matrix33.create_from_quaternion)
+
 
 def eye_centres_m(eyes: int = 2) -> NDArray[np.float64]:
     """Eye centres ``(eyes, 3)`` in metres; index 0 is the eye on the viewer's left."""
@@ -54,7 +62,7 @@ def listing_quaternion(direction: NDArray[np.float64]) -> NDArray[np.float64]:
     angle = math.atan2(s, float(np.dot(PRIMARY, d)))
     if s < 1e-12:
         return np.array(pyrr.quaternion.create(), dtype=float)
-    return np.array(pyrr.quaternion.create_from_axis_rotation(axis / s, angle), dtype=float)
+    return np.array(_quat_from_axis(axis / s, angle), dtype=float)
 
 
 def eye_quaternions(x_deg: float, y_deg: float, plane_distance_m: float,
@@ -71,7 +79,7 @@ def rotate(q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64
 
 def quaternion_to_matrix(q: NDArray[np.float64]) -> NDArray[np.float32]:
     """3x3 rotation matrix ``M`` with ``M @ v == rotate(q, v)`` (float32)."""
-    return np.asarray(pyrr.matrix33.create_from_quaternion(q), np.float32)
+    return np.asarray(_matrix_from_quat(np.asarray(q, float)), np.float32)
 
 
 def torsion_deg(q: NDArray[np.float64]) -> float:

@@ -72,12 +72,13 @@ def iris_texture(width: int = 1024, height: int = 256) -> NDArray[np.uint8]:
 
     # crypts: dark, radially elongated pits around the collarette and mid-zone
     crypts = np.zeros((H, W))
-    for _ in range(70):
+    for _ in range(70):          # (separable Gaussians: an outer product, not H x W exps)
         cv = rng.uniform(0.22, 0.8)
         cu = rng.uniform(0, W)
-        du = np.minimum(np.abs(np.arange(W) - cu), W - np.abs(np.arange(W) - cu))[None, :]
-        crypts += np.exp(-(du / rng.uniform(2.0, 6.0)) ** 2
-                         - ((v - cv) / rng.uniform(0.02, 0.07)) ** 2) * rng.uniform(0.3, 0.8)
+        du = np.minimum(np.abs(np.arange(W) - cu), W - np.abs(np.arange(W) - cu))
+        across = np.exp(-(du / rng.uniform(2.0, 6.0)) ** 2)
+        along = np.exp(-((v[:, 0] - cv) / rng.uniform(0.02, 0.07)) ** 2)
+        crypts += np.outer(along * rng.uniform(0.3, 0.8), across)
     col = col * (1.0 - 0.55 * np.clip(crypts, 0, 1))[..., None]
 
     # concentric contraction furrows in the periphery

@@ -144,3 +144,28 @@ def test_export_environment_defaults_yield_to_the_user() -> None:
     env = {}
     video.apply_export_env(env)
     assert env == {"LP_NUM_THREADS": "0"}            # else llvmpipe draws in our thread
+
+
+@pytest.mark.parametrize("size", [(160, 90), (166, 94)])
+def test_incremental_yuv_equals_whole_frame_conversion(ctx: Any, size: tuple[int, int]) -> None:
+    """The export converts to yuv420p only what changed since the last frame; the
+    planes must equal converting each whole frame (swscale, as the encoder would)
+    bit for bit: through saccades, a blink and a moving look point (seed 1 has
+    both in 3 s), at a size whose half height is odd (chroma rows not aligned)."""
+    import av
+
+    from eyeviewer.render import OffscreenRenderer
+    sim = Simulator(Params(), seed=1)
+    conv = video.Yuv420Frames(size)
+    labels, partial = set(), 0
+    with OffscreenRenderer(size) as r:
+        for state in video.iter_states(sim, 90, 30):
+            labels.add(state.label)
+            rgb = r.render(state, show_look_point=True, copy=False)
+            partial += r.last_changed[2:] != size
+            got = conv(rgb, r.last_changed)
+            want = av.VideoFrame.from_ndarray(rgb.copy(), format="rgb24").reformat(
+                format="yuv420p").to_ndarray()
+            assert np.array_equal(got, want), state.t_s
+    assert {"saccade", "blink"} <= labels
+    assert partial >= 80                     # the patched path was the one tested
