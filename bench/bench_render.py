@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -62,35 +63,53 @@ def states(n: int, fps: int, seed: int = 0) -> list:
     return list(video.iter_states(sim, n, fps))
 
 
-def child_export(size: tuple[int, int], fps: int, n_exp: int) -> dict[str, float]:
+def child_export(size: tuple[int, int], fps: int, n_exp: int, export_first: bool
+                 ) -> dict[str, float]:
     """In a fresh process: the whole export as `eyeviewer export` runs it (after the
-    imports), then encoding the same frames alone (seconds)."""
+    imports) and encoding the same frames alone (seconds), in the order given."""
     w, h = size
+    out: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as tmp:
         # set-up, paid once per export: GL context, textures, meshes, programs,
-        # the first frame's shader compilation and static-skin cache
+        # the first frame's shader compilation and static-skin cache, the encoder
+        # library's import
         t0 = time.perf_counter()
         r = OffscreenRenderer((w, h))
-        sim = Simulator(Params(), seed=0)
-        r.render(sim.state())              # (shader variants compiled, static skin drawn)
-        t1 = time.perf_counter()
-        # simulate, render, read back, convert what changed to yuv420p, encode in
-        # the writer thread: the export's steady state (what sets its throughput)
-        gen = video.rendered_frames(r, video.iter_states(sim, n_exp, fps), "mp4")
-        video.export_frames(gen, Path(tmp) / "exp.mp4", "mp4", (w, h), fps, n_exp)
-        t2 = time.perf_counter()
-        frames = [r.render(s) for s in states(n_exp, fps)]
+        r.render(states(1, fps)[0])
+        import av  # noqa: F401
+        out["setup"] = time.perf_counter() - t0
+
+        def export() -> None:
+            # simulate, render, read back, convert what changed to yuv420p, encode
+            # in the writer thread: the export's steady state (its throughput)
+            t1, c1 = time.perf_counter(), _cpu()
+            sim = Simulator(Params(), seed=0)
+            gen = video.rendered_frames(r, video.iter_states(sim, n_exp, fps), "mp4")
+            video.export_frames(gen, Path(tmp) / "exp.mp4", "mp4", (w, h), fps, n_exp)
+            out["export"], out["export_cpu"] = time.perf_counter() - t1, _cpu() - c1
+
+        def encode_only() -> None:
+            frames = [r.render(s) for s in states(n_exp, fps)]
+            yuv = video.Yuv420Frames((w, h))
+            planes = [yuv(f, None) for f in frames]
+            t1, c1 = time.perf_counter(), _cpu()
+            video.export_frames(iter(frames), Path(tmp) / "enc.mp4", "mp4", (w, h), fps, n_exp)
+            out["encode"], out["encode_cpu"] = time.perf_counter() - t1, _cpu() - c1
+            # the encoder's own share: the same frames already converted to yuv420p
+            t1 = time.perf_counter()
+            video.export_frames(iter(planes), Path(tmp) / "x264.mp4", "mp4", (w, h), fps, n_exp)
+            out["x264"] = time.perf_counter() - t1
+
+        for step in ((export, encode_only) if export_first else (encode_only, export)):
+            step()
         r.release()
-        yuv = video.Yuv420Frames((w, h))
-        planes = [yuv(f, None) for f in frames]
-        t0e = time.perf_counter()
-        video.export_frames(iter(frames), Path(tmp) / "enc.mp4", "mp4", (w, h), fps, n_exp)
-        enc = time.perf_counter() - t0e
-        # the encoder's own share: the same frames already converted to yuv420p
-        t0e = time.perf_counter()
-        video.export_frames(iter(planes), Path(tmp) / "x264.mp4", "mp4", (w, h), fps, n_exp)
-        x264 = time.perf_counter() - t0e
-    return {"setup": t1 - t0, "export": t2 - t1, "encode": enc, "x264": x264}
+    return out
+
+
+def _cpu() -> float:
+    """CPU seconds used by this process so far (all threads)."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
 
 
 def main() -> int:
@@ -102,10 +121,11 @@ def main() -> int:
     ap.add_argument("--export-frames", type=int, default=150, help="frames in the export test")
     ap.add_argument("--export-repeat", type=int, default=5)
     ap.add_argument("--child-export", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--export-first", type=int, default=1, help=argparse.SUPPRESS)
     a = ap.parse_args()
     w, h = (int(v) for v in a.size.split("x"))
     if a.child_export:
-        print(json.dumps(child_export((w, h), a.fps, a.export_frames)))
+        print(json.dumps(child_export((w, h), a.fps, a.export_frames, bool(a.export_first))))
         return 0
     seq = states(a.frames, a.fps)
 
@@ -147,8 +167,10 @@ def main() -> int:
             env = {key: v for key, v in os.environ.items() if key not in video.EXPORT_ENV}
             if export_env:
                 video.apply_export_env(env)
+            # (the order within a process alternates: no bias from going first)
             cmd = [sys.executable, __file__, "--child-export", "--size", a.size,
-                   "--fps", str(a.fps), "--export-frames", str(a.export_frames)]
+                   "--fps", str(a.fps), "--export-frames", str(a.export_frames),
+                   "--export-first", str(k % 2)]
             out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
             runs.setdefault(name, []).append(json.loads(out.stdout.splitlines()[-1]))
     n_exp = a.export_frames
@@ -166,10 +188,13 @@ def main() -> int:
               f"{ratio:4.2f}x ({ratios[0]:4.2f}-{ratios[-1]:4.2f}); target <= 1.3x: "
               f"{'OK' if ratio <= 1.3 else 'MISSED'}\n"
               f"    with the export's one-time set-up ({med['setup']:4.2f} s: GL context, "
-              f"textures, programs, first frame): {cold:4.2f}x\n"
+              f"textures, programs, first frame, import av): {cold:4.2f}x\n"
               f"    frames given as yuv420p (no colour conversion): encode only "
               f"{med['x264']:5.2f} s; export / that = "
-              f"{statistics.median(r['export'] / r['x264'] for r in rs):4.2f}x")
+              f"{statistics.median(r['export'] / r['x264'] for r in rs):4.2f}x\n"
+              f"    CPU time: encode only {med['encode_cpu']:5.2f} s, export "
+              f"{med['export_cpu']:5.2f} s ({med['export_cpu'] / med['export']:4.2f} of the "
+              f"{os.cpu_count()} CPUs busy)")
     print(f"  (CPUs free now {parallel_capacity():.2f})")
     return 0
 
