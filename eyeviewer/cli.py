@@ -56,11 +56,19 @@ def _allowed(dotted: str) -> str:
     return f"{lo:g} to {hi:g} {info['unit']}".rstrip()
 
 
+#: the seed when none is given.  Every seed is a draw from the same statistics;
+#: under them a 5 s clip holds no saccade for 19 % of seeds and no blink for 20 %
+#: (README).  Seed 1's first 5 s have two of each, so a newcomer's first
+#: ``eyeviewer export --duration 5`` shows what the model does
+#: (tests/io/test_cli_simulate.py checks it).
+DEFAULT_SEED = 1
+
+
 def add_model_options(p: argparse.ArgumentParser) -> None:
     """The shared model options of every command (ARCHITECTURE.md)."""
     g = p.add_argument_group("model")
-    g.add_argument("--seed", type=_int_range(0, 2 ** 63 - 1), default=0,
-                   help="seed of every random stream (default 0)")
+    g.add_argument("--seed", type=_int_range(0, 2 ** 63 - 1), default=DEFAULT_SEED,
+                   help=f"seed of every random stream (default {DEFAULT_SEED})")
     g.add_argument("--preset", metavar="FILE.toml", help="parameters from a preset file")
     g.add_argument("--source", default=None, metavar="SPEC",
                    help="look points: " + " | ".join(SOURCE_NAMES))

@@ -11,7 +11,7 @@ import pytest
 
 from eyeviewer.cli import main
 from eyeviewer.io.gaze import read_bids_physio
-from eyeviewer.sim import COLUMNS, Params, simulate
+from eyeviewer.sim import COLUMNS, Params, Simulator, simulate
 
 
 def run_cli(*args, cwd=None):
@@ -158,3 +158,24 @@ def test_script_with_a_byte_order_mark(tmp_path):
     f = tmp_path / "s.csv"
     f.write_bytes("\ufeff1,2\n5,5\n".encode("utf-8"))
     assert [(p.x_deg, p.y_deg) for p in read_script(f)] == [(1.0, 2.0), (5.0, 5.0)]
+
+
+def test_default_seed_gives_a_first_export_with_saccades_and_blinks():
+    """The default ``eyeviewer export --duration 5`` (30 frames/s) must show what the
+    model does: fixations with jitter, saccades between look points, blinks and pupil
+    unrest, in the frames themselves (not only between them)."""
+    from eyeviewer.cli import DEFAULT_SEED, build_parser
+    from eyeviewer.io import video
+    args = build_parser().parse_args(["export", "--duration", "5", "--out", "eye.mp4"])
+    assert args.seed == DEFAULT_SEED
+    sim = Simulator(Params(), seed=args.seed)
+    states = list(video.iter_states(sim, video.frame_count(5.0, 30), 30))
+    labels = [s.label for s in states]
+    onsets = {k: sum(1 for a, b in zip(labels, labels[1:]) if b == k != a)
+              for k in ("saccade", "blink")}
+    assert onsets["saccade"] >= 1 and onsets["blink"] >= 1, onsets
+    assert len({(s.target_x_deg, s.target_y_deg) for s in states}) >= 2   # look points
+    pupil = np.array([s.pupil_mm for s in states])
+    assert np.ptp(pupil) > 0.05                                            # unrest (mm)
+    fix = [s for s in states if s.label == "fixation"]
+    assert np.std([s.x_deg - s.target_x_deg for s in fix]) > 0.0           # jitter
