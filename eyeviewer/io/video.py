@@ -12,6 +12,7 @@ from __future__ import annotations
 import queue
 import sys
 import threading
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator
 
@@ -120,10 +121,17 @@ class Mp4Sink:
         s.codec_context.thread_count = H264_THREADS
         self._s = s
         self._k = 0
+        self._size = size
+        self._yuv: Yuv420Frames | None = None     # (made for the first Patch)
 
-    def __call__(self, image: NDArray[np.uint8]) -> None:
-        """Encode one frame: ``(H, W, 3)`` RGB, or ``(H * 3 // 2, W)`` yuv420p planes
-        laid out as PyAV's ``to_ndarray`` gives them (:class:`Yuv420Frames`)."""
+    def __call__(self, image: "NDArray[np.uint8] | Patch") -> None:
+        """Encode one frame: ``(H, W, 3)`` RGB, ``(H * 3 // 2, W)`` yuv420p planes
+        laid out as PyAV's ``to_ndarray`` gives them, or a :class:`Patch` to the
+        frame before (a run of patches starts with a whole frame)."""
+        if isinstance(image, Patch):
+            if self._yuv is None:
+                self._yuv = Yuv420Frames(self._size)
+            image = self._yuv.apply(image)
         fmt = "rgb24" if image.ndim == 3 else "yuv420p"
         frame = self._av.VideoFrame.from_ndarray(image, format=fmt)
         frame.pts = self._k
@@ -166,16 +174,34 @@ class PngSink:
         pass
 
 
+@dataclass(frozen=True)
+class Patch:
+    """A frame given as a change to the one before it: ``rgb`` is the new frame's
+    ``[y0:y1, x0:x1]`` region (``box``) with :data:`Yuv420Frames.MARGIN` unchanged
+    pixels around the changed rectangle ``inner`` (both ``(x0, y0, x1, y1)``,
+    image pixels, even).  The first frame of a run is a patch covering it all."""
+
+    rgb: NDArray[np.uint8]
+    box: tuple[int, int, int, int]
+    inner: tuple[int, int, int, int]
+
+    @property
+    def nbytes(self) -> int:
+        return int(self.rgb.nbytes)
+
+
 class Yuv420Frames:
     """RGB frames -> yuv420p planes (the encoder's input), converting only what changed.
 
     Consecutive exported frames differ only where the eyes and the look point are
     (:attr:`eyeviewer.render.OffscreenRenderer.last_changed`), so only that
-    rectangle, widened by :data:`MARGIN` pixels for the chroma filter and aligned
-    to even pixels, is converted (by the same converter, FFmpeg's swscale, that
-    the encoder would use on whole RGB frames) and pasted into the last frame's
-    planes.  The planes are the same as a whole-frame conversion's, bit for bit
-    (tests/render/test_render_export.py).
+    rectangle, aligned to even pixels and widened by :data:`MARGIN` pixels for the
+    chroma filter, is converted (by the same converter, FFmpeg's swscale, that the
+    encoder would use on whole RGB frames) and pasted into the last frame's planes.
+    The planes are the same as a whole-frame conversion's, bit for bit
+    (tests/render/test_render_export.py).  :meth:`patch` cuts the region out of a
+    frame (cheap: a copy, done where the frame is made); :meth:`apply` converts
+    and pastes it (in the encoder's thread).
     """
 
     #: pixels converted beyond the changed rectangle and then dropped: swscale's
@@ -183,42 +209,61 @@ class Yuv420Frames:
     MARGIN = 8
 
     def __init__(self, size: tuple[int, int]) -> None:
-        import av
-        self._av = av
         w, h = size
         if w % 2 or h % 2:
             raise ValueError(f"yuv420p needs an even width and height, not {w}x{h}")
         self._size = (w, h)
         self._buf: NDArray[np.uint8] | None = None
 
-    def _convert(self, rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
-        frame = self._av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
-        return frame.reformat(format="yuv420p").to_ndarray()
+    def patch(self, rgb: NDArray[np.uint8], changed: tuple[int, int, int, int] | None
+              ) -> Patch:
+        """The :class:`Patch` that turns the last frame into ``rgb``, given that they
+        differ only inside ``changed`` ``(x, y, w, h)`` (image pixels, top row
+        first; None: anywhere; the first frame after this object's creation must
+        be whole: ``changed`` None or the full size)."""
+        w, h = self._size
+        if changed is None:
+            changed = (0, 0, w, h)
+        x, y, cw, ch = changed
+        if cw <= 0 or ch <= 0:
+            return Patch(rgb[0:0, 0:0].copy(), (0, 0, 0, 0), (0, 0, 0, 0))
+        x0, y0 = x - x % 2, y - y % 2                      # even corners, outward
+        x1, y1 = min(w, x + cw + (x + cw) % 2), min(h, y + ch + (y + ch) % 2)
+        m = self.MARGIN
+        box = (max(0, x0 - m), max(0, y0 - m), min(w, x1 + m), min(h, y1 + m))
+        return Patch(rgb[box[1]:box[3], box[0]:box[2]].copy(), box, (x0, y0, x1, y1))
+
+    def apply(self, p: Patch) -> NDArray[np.uint8]:
+        """The planes ``(H * 3 // 2, W)`` of the frame ``p`` makes (a new array)."""
+        import av
+        w, h = self._size
+        bx0, by0, bx1, by1 = p.box
+        x0, y0, x1, y1 = p.inner
+        if (bx0, by0, bx1, by1) == (0, 0, w, h):
+            self._buf = None
+        if x1 > x0 and y1 > y0:
+            frame = av.VideoFrame.from_ndarray(p.rgb, format="rgb24")
+            sub = frame.reformat(format="yuv420p").to_ndarray()
+            if self._buf is None:
+                if (bx0, by0, bx1, by1) != (0, 0, w, h):
+                    raise ValueError("the first patch must cover the whole frame")
+                self._buf = sub
+                return sub.copy()
+            sw, sh = bx1 - bx0, by1 - by0
+            buf = self._buf
+            buf[y0:y1, x0:x1] = sub[y0 - by0:y1 - by0, x0 - bx0:x1 - bx0]       # Y
+            for k in range(2):                                                  # U, V
+                _chroma(buf, w, h, k)[y0 // 2:y1 // 2, x0 // 2:x1 // 2] = _chroma(
+                    sub, sw, sh, k)[(y0 - by0) // 2:(y1 - by0) // 2,
+                                    (x0 - bx0) // 2:(x1 - bx0) // 2]
+        if self._buf is None:
+            raise ValueError("the first patch must cover the whole frame")
+        return self._buf.copy()
 
     def __call__(self, rgb: NDArray[np.uint8], changed: tuple[int, int, int, int] | None
                  ) -> NDArray[np.uint8]:
-        """The planes ``(H * 3 // 2, W)`` of ``rgb`` (a new array), given that it
-        differs from the last frame only inside ``changed`` ``(x, y, w, h)``
-        (image pixels, top row first; None: anywhere)."""
-        w, h = self._size
-        if self._buf is None or changed is None or changed[2:] == (w, h):
-            self._buf = self._convert(rgb)
-            return self._buf.copy()
-        x, y, cw, ch = changed
-        if cw > 0 and ch > 0:
-            x0, y0 = x - x % 2, y - y % 2                      # even corners, outward
-            x1, y1 = min(w, x + cw + (x + cw) % 2), min(h, y + ch + (y + ch) % 2)
-            m = self.MARGIN
-            ax0, ay0, ax1, ay1 = max(0, x0 - m), max(0, y0 - m), min(w, x1 + m), min(h, y1 + m)
-            sub = self._convert(rgb[ay0:ay1, ax0:ax1])
-            sw, sh = ax1 - ax0, ay1 - ay0
-            buf = self._buf
-            buf[y0:y1, x0:x1] = sub[y0 - ay0:y1 - ay0, x0 - ax0:x1 - ax0]       # Y
-            for k in range(2):                                                  # U, V
-                plane = _chroma(buf, w, h, k)
-                plane[y0 // 2:y1 // 2, x0 // 2:x1 // 2] = _chroma(sub, sw, sh, k)[
-                    (y0 - ay0) // 2:(y1 - ay0) // 2, (x0 - ax0) // 2:(x1 - ax0) // 2]
-        return self._buf.copy()
+        """``apply(patch(rgb, changed))``: the planes of ``rgb``."""
+        return self.apply(self.patch(rgb, changed))
 
 
 def _chroma(planes: NDArray[np.uint8], w: int, h: int, k: int) -> NDArray[np.uint8]:
@@ -230,13 +275,15 @@ def _chroma(planes: NDArray[np.uint8], w: int, h: int, k: int) -> NDArray[np.uin
 def rendered_frames(renderer: Any, states: Iterable[Any], kind: str, *,
                     show_look_point: bool = False) -> Iterator[NDArray[np.uint8]]:
     """The frames of ``states`` as ``renderer`` (an OffscreenRenderer) draws them, in
-    the form the ``kind`` of output takes: yuv420p planes for ``"mp4"``
-    (:class:`Yuv420Frames`), RGB images for ``"png"``."""
+    the form the ``kind`` of output takes: for ``"mp4"`` :class:`Patch` es (only
+    what changed, turned into yuv420p in the encoder's thread), for ``"png"`` RGB
+    images."""
     if kind == "mp4":
         yuv = Yuv420Frames(renderer.size)
-        for state in states:
+        for k, state in enumerate(states):
             rgb = renderer.render(state, show_look_point=show_look_point, copy=False)
-            yield yuv(rgb, renderer.last_changed)
+            # (converted in the encoder's thread; a run starts with a whole frame)
+            yield yuv.patch(rgb, renderer.last_changed if k else None)
     else:
         for state in states:
             yield renderer.render(state, show_look_point=show_look_point)

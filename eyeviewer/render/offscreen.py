@@ -31,6 +31,25 @@ def _egl_gl_finish() -> Callable[[], None] | None:
     return ctypes.CFUNCTYPE(None)(addr) if addr else None
 
 
+@functools.lru_cache(maxsize=1)
+def _egl_copy_image() -> Callable[..., None] | None:
+    """``glCopyImageSubData`` (GL 4.3) through EGL, or None.
+
+    moderngl copies only whole framebuffers; this copies a rectangle of texels
+    between two images of the same format (on llvmpipe: a memcpy per row).
+    """
+    try:
+        egl = ctypes.CDLL("libEGL.so.1")
+        egl.eglGetProcAddress.restype = ctypes.c_void_p
+        egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+        addr = egl.eglGetProcAddress(b"glCopyImageSubData")
+    except (OSError, AttributeError):
+        return None
+    u, i = ctypes.c_uint, ctypes.c_int
+    return ctypes.CFUNCTYPE(None, u, u, i, i, i, i, u, u, i, i, i, i, i, i, i)(addr) \
+        if addr else None
+
+
 def create_context(standalone: bool = True) -> Any:
     """The one GL context factory.
 
@@ -96,6 +115,9 @@ class OffscreenRenderer:
                 self._msaa = ctx.framebuffer([mc], md)
                 self._objs += [self._msaa, mc, md]
             self.renderer = EyeRenderer(ctx, eyes=eyes, plane_distance_m=plane_distance_m)
+            if ctx.version_code >= 430 and (copy := _egl_copy_image()) is not None:
+                # our EGL context: the renderer may restore only the region it redraws
+                self.renderer.copy_image = copy
         except BaseException:
             self.release()
             raise

@@ -80,6 +80,11 @@ def _intersect(a: Viewport, b: Viewport) -> Viewport:
     return _clip_rect((a[0], a[1], a[0] + a[2], a[1] + a[3]), b)
 
 
+def _image_target(obj: Any) -> int:
+    """GL target of a moderngl texture or renderbuffer (for glCopyImageSubData)."""
+    return 0x8D41 if type(obj).__name__ == "Renderbuffer" else 0x0DE1  # RENDERBUFFER, TEXTURE_2D
+
+
 def _multisampled(target: Any) -> bool:
     return any(getattr(a, "samples", 0) for a in target.color_attachments)
 
@@ -182,6 +187,10 @@ class EyeRenderer:
         self._far: dict[tuple[int, int], dict[str, Any]] = {}   # static skin per size
         #: cache the static skin for off-screen targets (False: draw it every frame)
         self.cache_static = True
+        #: ``glCopyImageSubData`` for this context (set by OffscreenRenderer, whose
+        #: EGL context provides it), or None: then frames drawn with ``reuse``
+        #: restore the static skin by copying whole framebuffers
+        self.copy_image: Any = None
         #: ((target glo, viewport), dot rect) of the last frame drawn with reuse
         self._drawn: tuple[Any, Viewport | None] | None = None
         self.last_dirty: Viewport = (0, 0, 0, 0)
@@ -308,7 +317,16 @@ class EyeRenderer:
             # per size; copied in whole (on llvmpipe a plain copy is a memcpy,
             # 3x cheaper than a scissored one), colour and depth
             ctx.scissor = None
-            ctx.copy_framebuffer(target, cache["fbo"])
+            if incremental and self.copy_image is not None and rect[2] and rect[3]:
+                # only the region redrawn now (outside it the target holds the
+                # static skin already): a third of a 1280x720 frame, 2.3 MB, not 7.4
+                for src, dst in ((cache["color"], target.color_attachments[0]),
+                                 (cache["depth"], target.depth_attachment)):
+                    self.copy_image(src.glo, _image_target(src), 0, rect[0], rect[1], 0,
+                                    dst.glo, _image_target(dst), 0, rect[0], rect[1], 0,
+                                    rect[2], rect[3], 1)
+            else:
+                ctx.copy_framebuffer(target, cache["fbo"])
             target.use()
             ctx.viewport = vp
         elif cache is not None:         # a sub-viewport: colour copied, depth drawn

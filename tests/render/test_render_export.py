@@ -169,3 +169,21 @@ def test_incremental_yuv_equals_whole_frame_conversion(ctx: Any, size: tuple[int
             assert np.array_equal(got, want), state.t_s
     assert {"saccade", "blink"} <= labels
     assert partial >= 80                     # the patched path was the one tested
+
+
+def test_patched_export_encodes_the_same_video_as_whole_frames(tmp_path: Path, ctx: Any) -> None:
+    """What `eyeviewer export` hands the encoder (patches of what changed, turned
+    into yuv420p in the writer thread) gives the same video, bit for bit, as
+    handing it the whole RGB frames (converted by the encoder itself)."""
+    from eyeviewer.render import OffscreenRenderer
+    n, fps = 24, 30
+    with OffscreenRenderer(SIZE) as r:
+        states = list(video.iter_states(Simulator(Params(), seed=1), n, fps))
+        whole = [r.render(s, show_look_point=True) for s in states]
+    with OffscreenRenderer(SIZE) as r:
+        patches = list(video.rendered_frames(r, iter(states), "mp4", show_look_point=True))
+    assert all(isinstance(p, video.Patch) for p in patches)
+    assert sum(p.box != (0, 0, *SIZE) for p in patches) == n - 1
+    video.export_frames(iter(whole), tmp_path / "whole.mp4", "mp4", SIZE, fps, n)
+    video.export_frames(iter(patches), tmp_path / "patched.mp4", "mp4", SIZE, fps, n)
+    assert (tmp_path / "whole.mp4").read_bytes() == (tmp_path / "patched.mp4").read_bytes()

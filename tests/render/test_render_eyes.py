@@ -313,12 +313,19 @@ def _incremental_sequence() -> list[EyeState]:
                       (0, 0, 0.3, 0, 4, 0, 0), (-20, -20, 0.6, -8, 9, 0, 0)]]
 
 
-def test_incremental_frames_equal_full_frames(ctx: Any) -> None:
+@pytest.mark.parametrize("restore", ["whole copy", "region copy"])
+def test_incremental_frames_equal_full_frames(ctx: Any, restore: str) -> None:
     """Redrawing only the region a state can change (``reuse=True``) gives the
     very image of a full redraw, through saccades, blinks, extreme gaze and lid
-    follow, and a dot that appears, moves away from the eyes and disappears."""
+    follow, and a dot that appears, moves away from the eyes and disappears;
+    with the static skin restored by copying whole framebuffers, and by copying
+    only the redrawn region (glCopyImageSubData, as OffscreenRenderer does)."""
+    from eyeviewer.render.offscreen import _egl_copy_image
     size = (320, 180)
     full, part = Target(ctx, size), Target(ctx, size)
+    if restore == "region copy":
+        part.renderer.copy_image = _egl_copy_image()
+        assert part.renderer.copy_image is not None and ctx.version_code >= 430
     dirty = []
     try:
         for i, s in enumerate(_incremental_sequence()):
