@@ -29,10 +29,11 @@ H264_THREADS = 0
 #: set for ``eyeviewer export`` unless the user's environment sets them (they must
 #: be set before the process's first GL context).  ``LP_NUM_THREADS=0``: Mesa's
 #: software rasterizer (llvmpipe) draws in the calling thread instead of its own
-#: thread pool: the encoder already keeps the CPUs busy, and the pool costs more
-#: CPU for the same frames (150 frames at 1280x720: 1.23 s vs 1.17 s of CPU
-#: alone, and the export took 3.17 s vs 2.71 s beside the encoder; see
-#: bench/bench_render.py, which measures both).  No effect on other GL drivers.
+#: thread pool, as the encoder keeps the CPUs busy.  The gain is small and noisy:
+#: bench/bench_render.py measures both, and the thread pool's export was the
+#: slower in 5 of 7 side-by-side batches while the export was being tuned
+#: (batch medians 1.22x-1.40x against 1.24x-1.47x the encode-only time).  No
+#: effect on other GL drivers.
 EXPORT_ENV = {"LP_NUM_THREADS": "0"}
 
 
@@ -325,10 +326,11 @@ def _default_mode(path: Path) -> None:
     os.chmod(path, 0o666 & ~mask)
 
 
-#: bytes of frames the writer's queue may hold (23 frames of yuv420p at 1280x720):
-#: the renderer runs ahead while the encoder is the slower one.  Measured at
-#: 1280x720, 150 frames: a queue of 16 frames exported in 0.95x the time of one of
-#: 4 (median of 4 pairs), one of 48 no faster than 16.
+#: bytes of frames the writer's queue may hold, counted as whole RGB frames (12
+#: at 1280x720; the export's patches are smaller): the renderer runs ahead while
+#: the encoder is the slower one.  Measured at 1280x720, 150 frames: a queue of 16
+#: frames exported in 0.95x the time of one of 4 (median of 4 pairs), one of 48
+#: no faster than 16.
 QUEUE_BYTES = 32 << 20
 
 
