@@ -108,50 +108,84 @@ class _Writer:
             raise self.error
 
 
+class EncoderError(Exception):
+    """The video encoder (the ffmpeg process) failed; the message says how."""
+
+
 class Mp4Sink:
-    """H.264 yuv420p MP4 through PyAV; call with ``(H, W, 3) uint8`` frames."""
+    """H.264 yuv420p MP4 written by an ffmpeg process (imageio-ffmpeg's binary, with
+    libx264) that reads raw yuv420p frames from a pipe.
+
+    The encoder runs outside this process: it never waits for Python's GIL, and
+    the writer thread only converts and writes into the pipe (the write releases
+    the GIL).  Through PyAV, in this process, the same export kept only 1.6 of 2
+    CPUs busy and took 1.32x its encode-only time against 1.21x this way (median
+    of 5 interleaved pairs, 150 frames 1280x720).  Call with ``(H, W, 3)`` RGB
+    frames, ``(H * 3 // 2, W)`` yuv420p planes laid out as PyAV's ``to_ndarray``
+    gives them, or :class:`Patch` es (a run of them starts with a whole frame);
+    RGB is converted by :class:`Yuv420Frames` (FFmpeg's swscale, bilinear).
+    """
 
     def __init__(self, path: Path, size: tuple[int, int], fps: int) -> None:
-        import av
-        self._av = av
-        self._c = av.open(str(path), mode="w", format="mp4")
-        s = self._c.add_stream("libx264", rate=fps)
-        s.width, s.height = size
-        s.pix_fmt = "yuv420p"
-        s.options = dict(H264_OPTIONS)
-        s.codec_context.thread_count = H264_THREADS
-        self._s = s
-        self._k = 0
+        import subprocess
+        import tempfile
+
+        import imageio_ffmpeg
+        w, h = size
         self._size = size
-        self._yuv: Yuv420Frames | None = None     # (made for the first Patch)
+        self._yuv = Yuv420Frames(size)
+        self._log = tempfile.TemporaryFile()      # ffmpeg's messages, for errors
+        options = [a for key, value in H264_OPTIONS.items() for a in (f"-{key}", value)]
+        cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-y",
+               "-f", "rawvideo", "-pix_fmt", "yuv420p", "-s", f"{w}x{h}", "-r", str(fps),
+               "-i", "pipe:0", "-an", "-c:v", "libx264", *options,
+               "-threads", str(H264_THREADS), "-pix_fmt", "yuv420p", "-f", "mp4", str(path)]
+        self._p = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                   stderr=self._log)
+
+    def _failure(self) -> EncoderError:
+        """ffmpeg's first message (the cause; the rest follows from it), without
+        its ``[component @ 0x...]`` prefixes."""
+        import re
+        self._log.seek(0)
+        lines = self._log.read().decode(errors="replace").strip().splitlines()
+        if not lines:
+            return EncoderError(f"ffmpeg exited with status {self._p.poll()}")
+        return EncoderError(re.sub(r"^(\[[^\]]*\]\s*)+", "", lines[0]).strip() or lines[0])
 
     def __call__(self, image: "NDArray[np.uint8] | Patch") -> None:
-        """Encode one frame: ``(H, W, 3)`` RGB, ``(H * 3 // 2, W)`` yuv420p planes
-        laid out as PyAV's ``to_ndarray`` gives them, or a :class:`Patch` to the
-        frame before (a run of patches starts with a whole frame)."""
         if isinstance(image, Patch):
-            if self._yuv is None:
-                self._yuv = Yuv420Frames(self._size)
-            image = self._yuv.apply(image)
-        fmt = "rgb24" if image.ndim == 3 else "yuv420p"
-        frame = self._av.VideoFrame.from_ndarray(image, format=fmt)
-        frame.pts = self._k
-        self._k += 1
-        for packet in self._s.encode(frame):
-            self._c.mux(packet)
+            planes = self._yuv.apply(image, copy=False)
+        elif image.ndim == 3:
+            planes = self._yuv.apply(self._yuv.patch(image, None), copy=False)
+        else:
+            planes = np.ascontiguousarray(image)
+        try:
+            assert self._p.stdin is not None
+            self._p.stdin.write(memoryview(planes).cast("B"))
+        except (BrokenPipeError, ValueError):
+            self._p.wait()
+            raise self._failure() from None
 
     def close(self) -> None:
         try:
-            for packet in self._s.encode(None):
-                self._c.mux(packet)
-        finally:
-            self._c.close()
+            assert self._p.stdin is not None
+            self._p.stdin.close()
+        except BrokenPipeError:
+            pass
+        if self._p.wait() != 0:
+            raise self._failure()
+        self._log.close()
 
     def abort(self) -> None:
         try:
-            self._c.close()
+            self._p.kill()
+            self._p.wait()
+            if self._p.stdin is not None:
+                self._p.stdin.close()
         except Exception:
             pass
+        self._log.close()
 
 
 class PngSink:
@@ -234,8 +268,9 @@ class Yuv420Frames:
         box = (max(0, x0 - m), max(0, y0 - m), min(w, x1 + m), min(h, y1 + m))
         return Patch(rgb[box[1]:box[3], box[0]:box[2]].copy(), box, (x0, y0, x1, y1))
 
-    def apply(self, p: Patch) -> NDArray[np.uint8]:
-        """The planes ``(H * 3 // 2, W)`` of the frame ``p`` makes (a new array)."""
+    def apply(self, p: Patch, copy: bool = True) -> NDArray[np.uint8]:
+        """The planes ``(H * 3 // 2, W)`` of the frame ``p`` makes (a new array; with
+        ``copy=False`` this object's own, valid until the next call)."""
         import av
         w, h = self._size
         bx0, by0, bx1, by1 = p.box
@@ -249,7 +284,7 @@ class Yuv420Frames:
                 if (bx0, by0, bx1, by1) != (0, 0, w, h):
                     raise ValueError("the first patch must cover the whole frame")
                 self._buf = sub
-                return sub.copy()
+                return sub.copy() if copy else sub
             sw, sh = bx1 - bx0, by1 - by0
             buf = self._buf
             buf[y0:y1, x0:x1] = sub[y0 - by0:y1 - by0, x0 - bx0:x1 - bx0]       # Y
@@ -259,7 +294,7 @@ class Yuv420Frames:
                                     (x0 - bx0) // 2:(x1 - bx0) // 2]
         if self._buf is None:
             raise ValueError("the first patch must cover the whole frame")
-        return self._buf.copy()
+        return self._buf.copy() if copy else self._buf
 
     def __call__(self, rgb: NDArray[np.uint8], changed: tuple[int, int, int, int] | None
                  ) -> NDArray[np.uint8]:
@@ -410,11 +445,8 @@ def run_export(args: Any, params: Any, source: Any) -> int:
         return _fail(f"--out {out_text}: {e}")
     except OSError as e:
         return _fail(f"--out {out_text}: cannot write: {e.strerror or e}")
-    except Exception as e:
-        import av
-        if isinstance(e, av.error.FFmpegError):
-            return _fail(f"--out {out_text}: the video encoder failed: {e}")
-        raise
+    except EncoderError as e:
+        return _fail(f"--out {out_text}: the video encoder failed: {e}")
     finally:
         bar.close()
         renderer.release()

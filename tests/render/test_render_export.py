@@ -187,3 +187,17 @@ def test_patched_export_encodes_the_same_video_as_whole_frames(tmp_path: Path, c
     video.export_frames(iter(whole), tmp_path / "whole.mp4", "mp4", SIZE, fps, n)
     video.export_frames(iter(patches), tmp_path / "patched.mp4", "mp4", SIZE, fps, n)
     assert (tmp_path / "whole.mp4").read_bytes() == (tmp_path / "patched.mp4").read_bytes()
+
+
+def test_encoder_failure_exits_2_and_leaves_nothing(tmp_path: Path, capsys: Any,
+                                                     monkeypatch: Any, ctx: Any) -> None:
+    """An encoder that fails (here: a preset libx264 does not know) is reported in
+    one line naming the output and ffmpeg's reason; no file is left behind."""
+    monkeypatch.setitem(video.H264_OPTIONS, "preset", "no-such-preset")
+    out = tmp_path / "eye.mp4"
+    assert main(["export", "--duration", "0.5", "--fps", "10", "--size", "160x90",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"eyeviewer export: error: --out {out}: the video encoder failed: ")
+    assert "no-such-preset" in err and len(err.splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
