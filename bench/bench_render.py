@@ -107,9 +107,10 @@ def child_export(size: tuple[int, int], fps: int, n_exp: int, export_first: bool
 
 
 def _cpu() -> float:
-    """CPU seconds used by this process so far (all threads)."""
-    r = resource.getrusage(resource.RUSAGE_SELF)
-    return r.ru_utime + r.ru_stime
+    """CPU seconds used by this process so far (all threads) and by its children
+    that have ended (the encoder's ffmpeg process)."""
+    return sum(r.ru_utime + r.ru_stime for r in (resource.getrusage(resource.RUSAGE_SELF),
+                                                 resource.getrusage(resource.RUSAGE_CHILDREN)))
 
 
 def main() -> int:

@@ -29,11 +29,11 @@ H264_THREADS = 0
 #: set for ``eyeviewer export`` unless the user's environment sets them (they must
 #: be set before the process's first GL context).  ``LP_NUM_THREADS=0``: Mesa's
 #: software rasterizer (llvmpipe) draws in the calling thread instead of its own
-#: thread pool, as the encoder keeps the CPUs busy.  The gain is small and noisy:
-#: bench/bench_render.py measures both, and the thread pool's export was the
-#: slower in 5 of 7 side-by-side batches while the export was being tuned
-#: (batch medians 1.22x-1.40x against 1.24x-1.47x the encode-only time).  No
-#: effect on other GL drivers.
+#: thread pool: rendering alone, 150 frames at 1280x720 took 1.30 s of CPU this
+#: way against 1.52-1.60 s with the pool.  The export's time showed no difference
+#: beyond the noise (bench/bench_render.py measures both; 13 side-by-side
+#: batches, medians within 0.07x of each other either way).  No effect on other
+#: GL drivers.
 EXPORT_ENV = {"LP_NUM_THREADS": "0"}
 
 
