@@ -157,7 +157,7 @@ class Mp4Sink:
         if isinstance(image, Patch):
             planes = self._yuv.apply(image, copy=False)
         elif image.ndim == 3:
-            planes = self._yuv.apply(self._yuv.patch(image, None), copy=False)
+            planes = self._yuv.whole(image, copy=False)
         else:
             planes = np.ascontiguousarray(image)
         try:
@@ -231,8 +231,8 @@ class Yuv420Frames:
     Consecutive exported frames differ only where the eyes and the look point are
     (:attr:`eyeviewer.render.OffscreenRenderer.last_changed`), so only that
     rectangle, aligned to even pixels and widened by :data:`MARGIN` pixels for the
-    chroma filter, is converted (by the same converter, FFmpeg's swscale, that the
-    encoder would use on whole RGB frames) and pasted into the last frame's planes.
+    chroma filter, is converted (FFmpeg's swscale through PyAV, bilinear, as
+    :meth:`whole` converts whole frames) and pasted into the last frame's planes.
     The planes are the same as a whole-frame conversion's, bit for bit
     (tests/render/test_render_export.py).  :meth:`patch` cuts the region out of a
     frame (cheap: a copy, done where the frame is made); :meth:`apply` converts
@@ -268,6 +268,13 @@ class Yuv420Frames:
         box = (max(0, x0 - m), max(0, y0 - m), min(w, x1 + m), min(h, y1 + m))
         return Patch(rgb[box[1]:box[3], box[0]:box[2]].copy(), box, (x0, y0, x1, y1))
 
+    def whole(self, rgb: NDArray[np.uint8], copy: bool = True) -> NDArray[np.uint8]:
+        """The planes of a whole RGB frame (``copy`` as in :meth:`apply`)."""
+        import av
+        frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
+        self._buf = frame.reformat(format="yuv420p").to_ndarray()
+        return self._buf.copy() if copy else self._buf
+
     def apply(self, p: Patch, copy: bool = True) -> NDArray[np.uint8]:
         """The planes ``(H * 3 // 2, W)`` of the frame ``p`` makes (a new array; with
         ``copy=False`` this object's own, valid until the next call)."""
@@ -276,15 +283,12 @@ class Yuv420Frames:
         bx0, by0, bx1, by1 = p.box
         x0, y0, x1, y1 = p.inner
         if (bx0, by0, bx1, by1) == (0, 0, w, h):
-            self._buf = None
+            return self.whole(p.rgb, copy)
+        if self._buf is None:
+            raise ValueError("the first patch must cover the whole frame")
         if x1 > x0 and y1 > y0:
             frame = av.VideoFrame.from_ndarray(p.rgb, format="rgb24")
             sub = frame.reformat(format="yuv420p").to_ndarray()
-            if self._buf is None:
-                if (bx0, by0, bx1, by1) != (0, 0, w, h):
-                    raise ValueError("the first patch must cover the whole frame")
-                self._buf = sub
-                return sub.copy() if copy else sub
             sw, sh = bx1 - bx0, by1 - by0
             buf = self._buf
             buf[y0:y1, x0:x1] = sub[y0 - by0:y1 - by0, x0 - bx0:x1 - bx0]       # Y
@@ -292,8 +296,6 @@ class Yuv420Frames:
                 _chroma(buf, w, h, k)[y0 // 2:y1 // 2, x0 // 2:x1 // 2] = _chroma(
                     sub, sw, sh, k)[(y0 - by0) // 2:(y1 - by0) // 2,
                                     (x0 - bx0) // 2:(x1 - bx0) // 2]
-        if self._buf is None:
-            raise ValueError("the first patch must cover the whole frame")
         return self._buf.copy() if copy else self._buf
 
     def __call__(self, rgb: NDArray[np.uint8], changed: tuple[int, int, int, int] | None
@@ -309,7 +311,7 @@ def _chroma(planes: NDArray[np.uint8], w: int, h: int, k: int) -> NDArray[np.uin
 
 
 def rendered_frames(renderer: Any, states: Iterable[Any], kind: str, *,
-                    show_look_point: bool = False) -> Iterator[NDArray[np.uint8]]:
+                    show_look_point: bool = False) -> Iterator[Any]:
     """The frames of ``states`` as ``renderer`` (an OffscreenRenderer) draws them, in
     the form the ``kind`` of output takes: for ``"mp4"`` :class:`Patch` es (only
     what changed, turned into yuv420p in the encoder's thread), for ``"png"`` RGB
@@ -340,10 +342,11 @@ def gaze_recording(sim: Any, blocks: list[Any], duration_s: float) -> Any:
     return sim.recording(SampleBlock.concat([*blocks, sim.pop_samples()]), duration_s)
 
 
-def export_frames(frames: Iterator[NDArray[np.uint8]], out: Path, kind: str,
+def export_frames(frames: Iterator[Any], out: Path, kind: str,
                   size: tuple[int, int], fps: int, n_frames: int,
                   progress: Any = None) -> None:
-    """Write ``frames`` atomically to ``out`` (an MP4 file or a PNG folder)."""
+    """Write ``frames`` atomically to ``out`` (an MP4 file or a PNG folder); for MP4,
+    frames as :class:`Mp4Sink` takes them."""
     if kind == "mp4":
         with atomic_file(out, suffix=".mp4") as tmp:
             _drain(frames, Mp4Sink(tmp, size, fps), progress)
@@ -369,7 +372,7 @@ def _default_mode(path: Path) -> None:
 QUEUE_BYTES = 32 << 20
 
 
-def _drain(frames: Iterator[NDArray[np.uint8]], sink: Any, progress: Any) -> None:
+def _drain(frames: Iterator[Any], sink: Any, progress: Any) -> None:
     writer = None
     try:
         for img in frames:
