@@ -136,12 +136,18 @@ class Mp4Sink:
         self._yuv = Yuv420Frames(size)
         self._log = tempfile.TemporaryFile()      # ffmpeg's messages, for errors
         options = [a for key, value in H264_OPTIONS.items() for a in (f"-{key}", value)]
-        cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-y",
-               "-f", "rawvideo", "-pix_fmt", "yuv420p", "-s", f"{w}x{h}", "-r", str(fps),
-               "-i", "pipe:0", "-an", "-c:v", "libx264", *options,
-               "-threads", str(H264_THREADS), "-pix_fmt", "yuv420p", "-f", "mp4", str(path)]
-        self._p = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                                   stderr=self._log)
+        try:
+            # ("file:": a path with a colon is not taken for a protocol)
+            cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-loglevel", "error",
+                   "-y", "-f", "rawvideo", "-pix_fmt", "yuv420p", "-s", f"{w}x{h}",
+                   "-r", str(fps), "-i", "pipe:0", "-an", "-c:v", "libx264", *options,
+                   "-threads", str(H264_THREADS), "-pix_fmt", "yuv420p", "-f", "mp4",
+                   f"file:{path}"]
+            self._p = subprocess.Popen(cmd, stdin=subprocess.PIPE,
+                                       stdout=subprocess.DEVNULL, stderr=self._log)
+        except (OSError, RuntimeError) as e:      # no ffmpeg binary, or not runnable
+            self._log.close()
+            raise EncoderError(f"cannot start ffmpeg: {e}") from None
 
     def _failure(self) -> EncoderError:
         """ffmpeg's first message (the cause; the rest follows from it), without
@@ -212,8 +218,9 @@ class PngSink:
 @dataclass(frozen=True)
 class Patch:
     """A frame given as a change to the one before it: ``rgb`` is the new frame's
-    ``[y0:y1, x0:x1]`` region (``box``) with :data:`Yuv420Frames.MARGIN` unchanged
-    pixels around the changed rectangle ``inner`` (both ``(x0, y0, x1, y1)``,
+    ``[y0:y1, x0:x1]`` region (``box``): the region to paste (``inner``: the
+    changed rectangle, widened by :data:`Yuv420Frames.SPREAD`) with
+    :data:`Yuv420Frames.MARGIN` pixels around it (both ``(x0, y0, x1, y1)``,
     image pixels, even).  The first frame of a run is a patch covering it all."""
 
     rgb: NDArray[np.uint8]
@@ -239,8 +246,11 @@ class Yuv420Frames:
     and pastes it (in the encoder's thread).
     """
 
-    #: pixels converted beyond the changed rectangle and then dropped: swscale's
-    #: chroma subsampling reads neighbours (2 suffice, measured; 8 for margin)
+    #: pixels (even) pasted beyond the changed rectangle: the chroma samples a
+    #: change reaches (swscale's vertical chroma filter: one chroma row either side)
+    SPREAD = 2
+    #: pixels converted beyond the pasted rectangle and then dropped, so that the
+    #: pasted samples see all their neighbours (2 suffice, measured; 8 for margin)
     MARGIN = 8
 
     def __init__(self, size: tuple[int, int]) -> None:
@@ -262,8 +272,13 @@ class Yuv420Frames:
         x, y, cw, ch = changed
         if cw <= 0 or ch <= 0:
             return Patch(rgb[0:0, 0:0].copy(), (0, 0, 0, 0), (0, 0, 0, 0))
-        x0, y0 = x - x % 2, y - y % 2                      # even corners, outward
-        x1, y1 = min(w, x + cw + (x + cw) % 2), min(h, y + ch + (y + ch) % 2)
+        # even corners, outward, and SPREAD more: a changed pixel also changes
+        # the chroma samples whose filter reaches it (swscale's vertical chroma
+        # filter spans 4 luma rows), and those must be pasted too
+        g = self.SPREAD
+        x0, y0 = max(0, x - x % 2 - g), max(0, y - y % 2 - g)
+        x1 = min(w, x + cw + (x + cw) % 2 + g)
+        y1 = min(h, y + ch + (y + ch) % 2 + g)
         m = self.MARGIN
         box = (max(0, x0 - m), max(0, y0 - m), min(w, x1 + m), min(h, y1 + m))
         return Patch(rgb[box[1]:box[3], box[0]:box[2]].copy(), box, (x0, y0, x1, y1))
@@ -385,9 +400,9 @@ def _drain(frames: Iterator[Any], sink: Any, progress: Any) -> None:
             writer.close()
         sink.close()
     except BaseException:
+        sink.abort()       # first: a writer blocked on a stalled encoder is freed
         if writer is not None:
             writer.close(abort=True)
-        sink.abort()
         raise
 
 

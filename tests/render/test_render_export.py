@@ -201,3 +201,18 @@ def test_encoder_failure_exits_2_and_leaves_nothing(tmp_path: Path, capsys: Any,
     assert err.startswith(f"eyeviewer export: error: --out {out}: the video encoder failed: ")
     assert "no-such-preset" in err and len(err.splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+def test_missing_encoder_exits_2_and_leaves_nothing(tmp_path: Path, capsys: Any,
+                                                     monkeypatch: Any, ctx: Any) -> None:
+    """No runnable ffmpeg binary: one line saying so, exit 2, no file."""
+    import imageio_ffmpeg
+    monkeypatch.setattr(imageio_ffmpeg, "get_ffmpeg_exe", lambda: str(tmp_path / "no-ffmpeg"))
+    out = tmp_path / "eye.mp4"
+    assert main(["export", "--duration", "0.5", "--fps", "10", "--size", "160x90",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"eyeviewer export: error: --out {out}: the video encoder failed: "
+                          "cannot start ffmpeg: ")
+    assert len(err.splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
