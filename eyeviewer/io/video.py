@@ -30,10 +30,10 @@ H264_THREADS = 0
 #: be set before the process's first GL context).  ``LP_NUM_THREADS=0``: Mesa's
 #: software rasterizer (llvmpipe) draws in the calling thread instead of its own
 #: thread pool: rendering alone, 150 frames at 1280x720 took 1.30 s of CPU this
-#: way against 1.52-1.60 s with the pool.  The export's time showed no difference
-#: beyond the noise (bench/bench_render.py measures both; 13 side-by-side
-#: batches, medians within 0.07x of each other either way).  No effect on other
-#: GL drivers.
+#: way against 1.52-1.60 s with the pool.  The export's time differs little
+#: (bench/bench_render.py measures both): in 20 side-by-side batches this way was
+#: the faster in 12 and the slower in 6, by up to 0.27x of the encode-only time
+#: either way, as much as the noise.  No effect on other GL drivers.
 EXPORT_ENV = {"LP_NUM_THREADS": "0"}
 
 
