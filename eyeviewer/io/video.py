@@ -283,17 +283,21 @@ class Yuv420Frames:
         box = (max(0, x0 - m), max(0, y0 - m), min(w, x1 + m), min(h, y1 + m))
         return Patch(rgb[box[1]:box[3], box[0]:box[2]].copy(), box, (x0, y0, x1, y1))
 
-    def whole(self, rgb: NDArray[np.uint8], copy: bool = True) -> NDArray[np.uint8]:
-        """The planes of a whole RGB frame (``copy`` as in :meth:`apply`)."""
+    @staticmethod
+    def _convert(rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        """yuv420p planes of an RGB image (swscale through PyAV, bilinear)."""
         import av
         frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
-        self._buf = frame.reformat(format="yuv420p").to_ndarray()
+        return frame.reformat(format="yuv420p").to_ndarray()
+
+    def whole(self, rgb: NDArray[np.uint8], copy: bool = True) -> NDArray[np.uint8]:
+        """The planes of a whole RGB frame (``copy`` as in :meth:`apply`)."""
+        self._buf = self._convert(rgb)
         return self._buf.copy() if copy else self._buf
 
     def apply(self, p: Patch, copy: bool = True) -> NDArray[np.uint8]:
         """The planes ``(H * 3 // 2, W)`` of the frame ``p`` makes (a new array; with
         ``copy=False`` this object's own, valid until the next call)."""
-        import av
         w, h = self._size
         bx0, by0, bx1, by1 = p.box
         x0, y0, x1, y1 = p.inner
@@ -302,8 +306,7 @@ class Yuv420Frames:
         if self._buf is None:
             raise ValueError("the first patch must cover the whole frame")
         if x1 > x0 and y1 > y0:
-            frame = av.VideoFrame.from_ndarray(p.rgb, format="rgb24")
-            sub = frame.reformat(format="yuv420p").to_ndarray()
+            sub = self._convert(p.rgb)
             sw, sh = bx1 - bx0, by1 - by0
             buf = self._buf
             buf[y0:y1, x0:x1] = sub[y0 - by0:y1 - by0, x0 - bx0:x1 - bx0]       # Y

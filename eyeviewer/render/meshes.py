@@ -36,18 +36,28 @@ Z_APEX = Z_CORNEA + R_CORNEA
 R_LID = 13.35
 
 
+def _globe_profile(cornea_steps: int, sclera_steps: int, back_deg: float
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The globe's profile ``(r, z)`` (eye-local mm) from the apex: the corneal arc
+    to the limbus in ``cornea_steps`` steps, then the scleral arc from the limbus
+    out to ``back_deg`` from the axis in ``sclera_steps`` (the limbus once)."""
+    a_l = math.asin(R_LIMBUS / R_CORNEA)
+    b_l = math.asin(R_LIMBUS / R_EYE)
+    a = np.linspace(0.0, a_l, cornea_steps + 1)
+    b = np.linspace(b_l, math.radians(back_deg), sclera_steps + 1)[1:]
+    return (np.concatenate([R_CORNEA * np.sin(a), R_EYE * np.sin(b)]),
+            np.concatenate([Z_CORNEA + R_CORNEA * np.cos(a), R_EYE * np.cos(b)]))
+
+
 def eyeball_surface_points(step_deg: float = 0.5, back_deg: float = 110.0
                            ) -> NDArray[np.float64]:
     """Points on the front of the globe (eye-local mm, ``+z`` optical axis): the
     corneal cap inside the limbus and the scleral sphere out to ``back_deg`` from
     the axis, about ``step_deg`` apart along the profile and around the axis."""
-    a_l = math.asin(R_LIMBUS / R_CORNEA)
-    b_l = math.asin(R_LIMBUS / R_EYE)
-    a = np.linspace(0.0, a_l, max(2, int(math.degrees(a_l) / step_deg) + 1))
-    b = np.linspace(b_l, math.radians(back_deg),
-                    max(2, int((back_deg - math.degrees(b_l)) / step_deg) + 1))
-    r = np.concatenate([R_CORNEA * np.sin(a), R_EYE * np.sin(b)])
-    z = np.concatenate([Z_CORNEA + R_CORNEA * np.cos(a), R_EYE * np.cos(b)])
+    a_l = math.degrees(math.asin(R_LIMBUS / R_CORNEA))
+    b_l = math.degrees(math.asin(R_LIMBUS / R_EYE))
+    r, z = _globe_profile(max(1, int(a_l / step_deg)),
+                          max(1, int((back_deg - b_l) / step_deg)), back_deg)
     t = np.linspace(0.0, 2 * math.pi, int(360 / step_deg), endpoint=False)
     return np.column_stack([np.outer(r, np.cos(t)).ravel(), np.outer(r, np.sin(t)).ravel(),
                             np.repeat(z, len(t))])
@@ -67,12 +77,7 @@ def eyeball_mesh(sections: int = 12, cornea_rings: int = 2, sclera_rings: int = 
     just enough that every point of the surface is inside (checked on a dense
     sample of it).
     """
-    a_l = math.asin(R_LIMBUS / R_CORNEA)
-    b_l = math.asin(R_LIMBUS / R_EYE)
-    a = np.linspace(0.0, a_l, cornea_rings + 1)
-    b = np.linspace(b_l, math.radians(back_deg), sclera_rings + 1)[1:]
-    r = np.concatenate([R_CORNEA * np.sin(a), R_EYE * np.sin(b)])
-    z = np.concatenate([Z_CORNEA + R_CORNEA * np.cos(a), R_EYE * np.cos(b)])
+    r, z = _globe_profile(cornea_rings, sclera_rings, back_deg)
     r[0] = 0.0
     profile = np.column_stack([r, z])[::-1]          # from the back rim to the apex
     hull = trimesh.convex.convex_hull(trimesh.creation.revolve(profile, sections=sections).vertices)

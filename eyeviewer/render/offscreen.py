@@ -12,6 +12,19 @@ from numpy.typing import NDArray
 from .renderer import EyeRenderer, Viewport, release_framebuffer
 
 
+def _egl_function(name: bytes, *argtypes: Any) -> Callable[..., None] | None:
+    """The GL function ``name`` (returning void) through ``eglGetProcAddress``, or
+    None where libEGL cannot be loaded or does not know it."""
+    try:
+        egl = ctypes.CDLL("libEGL.so.1")
+        egl.eglGetProcAddress.restype = ctypes.c_void_p
+        egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+        addr = egl.eglGetProcAddress(name)
+    except (OSError, AttributeError):
+        return None
+    return ctypes.CFUNCTYPE(None, *argtypes)(addr) if addr else None
+
+
 @functools.lru_cache(maxsize=1)
 def _egl_gl_finish() -> Callable[[], None] | None:
     """``glFinish`` called through ctypes, which releases the GIL while it waits.
@@ -21,14 +34,7 @@ def _egl_gl_finish() -> Callable[[], None] | None:
     whole frame; waiting here first lets rendering and encoding overlap.
     None where libEGL cannot be loaded (then moderngl simply waits itself).
     """
-    try:
-        egl = ctypes.CDLL("libEGL.so.1")
-        egl.eglGetProcAddress.restype = ctypes.c_void_p
-        egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
-        addr = egl.eglGetProcAddress(b"glFinish")
-    except (OSError, AttributeError):
-        return None
-    return ctypes.CFUNCTYPE(None)(addr) if addr else None
+    return _egl_function(b"glFinish")
 
 
 @functools.lru_cache(maxsize=1)
@@ -38,16 +44,8 @@ def _egl_copy_image() -> Callable[..., None] | None:
     moderngl copies only whole framebuffers; this copies a rectangle of texels
     between two images of the same format (on llvmpipe: a memcpy per row).
     """
-    try:
-        egl = ctypes.CDLL("libEGL.so.1")
-        egl.eglGetProcAddress.restype = ctypes.c_void_p
-        egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
-        addr = egl.eglGetProcAddress(b"glCopyImageSubData")
-    except (OSError, AttributeError):
-        return None
     u, i = ctypes.c_uint, ctypes.c_int
-    return ctypes.CFUNCTYPE(None, u, u, i, i, i, i, u, u, i, i, i, i, i, i, i)(addr) \
-        if addr else None
+    return _egl_function(b"glCopyImageSubData", u, u, i, i, i, i, u, u, i, i, i, i, i, i, i)
 
 
 def create_context(standalone: bool = True) -> Any:
