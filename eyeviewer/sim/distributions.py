@@ -45,3 +45,39 @@ def truncated_normal_mean(mean: float, sd: float, lo: float, hi: float) -> float
         return math.exp(-0.5 * z * z) / math.sqrt(2 * math.pi)
 
     return mean + sd * (pdf(a) - pdf(b)) / mass
+
+
+def duration_draw(rng: np.random.Generator, family: str, mean: float, sd: float, lo: float,
+                  hi: float, tau: float = 0.0) -> float:
+    """One duration from a family with untruncated ``mean`` and ``sd``, truncated to [lo, hi].
+
+    ``truncnormal`` is :func:`truncated_normal` (the chapter's); ``gamma`` and
+    ``lognormal`` are parameterised by their mean and SD; ``exgauss`` is a normal
+    plus an exponential of mean ``tau`` (normal mean ``mean - tau``, SD
+    ``sqrt(sd^2 - tau^2)``, zero when ``tau >= sd``).  Truncation is by rejection;
+    after 1000 rejections (under 1e-3 of the mass inside) the draw is clamped.
+    """
+    if family == "truncnormal":
+        return truncated_normal(rng, mean, sd, lo, hi)
+    x = mean
+    for _ in range(1000):
+        if family == "gamma":
+            k = (mean / sd) ** 2
+            x = rng.gamma(k, sd * sd / mean)
+        elif family == "lognormal":
+            s2 = math.log1p((sd / mean) ** 2)
+            x = math.exp(math.log(mean) - 0.5 * s2 + math.sqrt(s2) * rng.standard_normal())
+        elif family == "exgauss":
+            sig = math.sqrt(max(sd * sd - tau * tau, 0.0))
+            x = (mean - tau) + sig * rng.standard_normal() + rng.exponential(tau) if tau > 0 \
+                else mean + sig * rng.standard_normal()
+        else:
+            raise ValueError(f"unknown duration family {family!r}")
+        if lo <= x <= hi:
+            return float(x)
+    return float(min(max(x, lo), hi))
+
+
+def lognormal_median(rng: np.random.Generator, median: float, sd_log: float) -> float:
+    """One lognormal draw given its median and SD in log units."""
+    return float(median * math.exp(sd_log * rng.standard_normal()))

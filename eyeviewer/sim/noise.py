@@ -170,3 +170,63 @@ class NoiseProcess:
     def at_ns(self, t_ns: NDArray[np.int64]) -> NDArray[np.float64]:
         """Values at times ``t_ns`` (int64 nanoseconds, non-decreasing), held between grid points."""
         return self.at_index(self.grid_index(t_ns, self.fs_hz))
+
+
+# --- coloured tracker noise (issue 10) ------------------------------------------
+#: band of the coloured tracker noise, as fractions of the sampling rate: the ratio
+#: RMS-S2S / STD then depends on alpha alone, not on the rate
+COLOURED_BAND = (1e-3, 0.45)
+
+
+def _coloured_sos(alpha: float) -> NDArray[np.float64]:
+    """Unit-variance 1/f^alpha filter at rate 1 (the band of :data:`COLOURED_BAND`)."""
+    lo, hi = COLOURED_BAND
+    sos = tilt_filter_sos(alpha, 0.1, 1.0, lo, hi) if alpha > 0 else np.array(
+        [[1.0, 0, 0, 1.0, 0, 0]])
+    w, h = ss.sosfreqz(sos, worN=1 << 16)
+    sos = sos.copy()
+    sos[0, :3] /= np.sqrt(np.mean(np.abs(h) ** 2))
+    return sos
+
+
+def coloured_ratio(alpha: float) -> float:
+    """RMS sample-to-sample deviation / STD of unit 1/f^alpha noise (sqrt 2 for white)."""
+    sos = _coloured_sos(alpha)
+    w, h = ss.sosfreqz(sos, worN=1 << 16)
+    p = np.abs(h) ** 2
+    return float(np.sqrt(np.mean(p * 2.0 * (1.0 - np.cos(w))) / np.mean(p)))
+
+
+def coloured_alpha(ratio: float) -> float:
+    """The alpha whose 1/f^alpha noise has RMS-S2S / STD = ``ratio``."""
+    from scipy.optimize import brentq
+    if ratio >= coloured_ratio(0.0) - 1e-9:
+        return 0.0
+    return float(brentq(lambda a: coloured_ratio(a) - ratio, 0.0, 2.0, xtol=1e-4))
+
+
+def coloured_filter(rms_s2s: float, std: float) -> tuple[NDArray[np.float64], int]:
+    """SOS (output STD ``std``) of the tracker noise and its settling length (samples)."""
+    alpha = coloured_alpha(rms_s2s / std) if std > 0 else 0.0
+    sos = _coloured_sos(alpha)
+    sos[0, :3] *= std
+    return sos, int(np.ceil(5.0 / (2.0 * np.pi * COLOURED_BAND[0])))
+
+
+def ou_sos(diffusion: float, tau_s: float, fs_hz: float) -> NDArray[np.float64]:
+    """Ornstein-Uhlenbeck walk ``dx = -x / tau dt + sqrt(2 D) dW`` sampled at ``fs_hz``.
+
+    Exact discretisation: ``x_n = rho x_{n-1} + sqrt(D tau (1 - rho^2)) e_n``,
+    ``rho = exp(-1 / (tau fs))``, for unit-variance ``e``; stationary variance ``D tau``.
+    """
+    rho = np.exp(-1.0 / (tau_s * fs_hz))
+    g = np.sqrt(diffusion * tau_s * (1.0 - rho * rho))
+    return np.array([[g, 0.0, 0.0, 1.0, -rho, 0.0]])
+
+
+def band_sos(rms: float, f_lo_hz: float, f_hi_hz: float, fs_hz: float) -> NDArray[np.float64]:
+    """Second-order Butterworth band-pass whose output has RMS ``rms`` for unit white input."""
+    sos = ss.butter(2, [f_lo_hz, f_hi_hz], btype="bandpass", fs=fs_hz, output="sos")
+    _, h = ss.sosfreqz(sos, worN=1 << 15)
+    sos[0, :3] *= rms / np.sqrt(np.mean(np.abs(h) ** 2))
+    return sos

@@ -21,6 +21,11 @@ class ParamError(ValueError):
     """A parameter value is invalid; the message names field, value and range."""
 
 
+#: RMS sample-to-sample / STD of 1/f^alpha noise for alpha 2 and 0 (white: sqrt 2), with
+#: the band eyeviewer's coloured tracker noise uses (noise.coloured_ratio computes it)
+COLOURED_RATIO = (0.081, 1.4143)
+
+
 def _num(default: float | None, lo: float, hi: float, unit: str, doc: str,
          optional: bool = False, integer: bool = False) -> Any:
     return field(default=default, metadata={
@@ -30,6 +35,10 @@ def _num(default: float | None, lo: float, hi: float, unit: str, doc: str,
 
 def _flag(default: bool, doc: str) -> Any:
     return field(default=default, metadata={"doc": doc, "flag": True})
+
+
+def _choice(default: str, choices: tuple[str, ...], doc: str) -> Any:
+    return field(default=default, metadata={"doc": doc, "choices": choices})
 
 
 def _fmt(v: float) -> str:
@@ -57,6 +66,11 @@ class _Group:
             if md.get("flag"):
                 if not isinstance(v, bool):
                     raise ParamError(f"{name} = {v!r} is not allowed; use true or false")
+                continue
+            if "choices" in md:
+                if v not in md["choices"]:
+                    raise ParamError(f"{name} = {v!r} is not allowed; allowed: "
+                                     + ", ".join(md["choices"]))
                 continue
             if v is None and md.get("optional"):
                 continue
@@ -86,14 +100,31 @@ class SaccadeParams(_Group):
                                   "SD of the landing amplitude as a fraction of the amplitude")
     duration_noise_ms: float = _num(0.01, 0.0, 10.0, "ms", "SD of the duration noise of eq. 16.2")
     stochastic: bool = _flag(True, "use eq. 16.2 (targeting error, duration noise); false: eq. 16.1")
+    profile: str = _choice("quintic", ("quintic", "skewed"),
+                           "velocity profile: the chapter's symmetric quintic, or a skewed "
+                           "beta-shaped one (fast rise, slow fall) whose skew grows with amplitude")
+    peak_time_large: float = _num(0.38, 0.1, 0.5, "x duration",
+                                  "skewed profile: time of peak velocity of large saccades")
+    skew_scale_deg: float = _num(5.0, 0.1, 50.0, "deg",
+                                 "skewed profile: amplitude scale over which the skew sets in")
+    profile_shape: float = _num(6.0, 3.0, 20.0, "",
+                                "skewed profile: a + b of the beta velocity (6 is the quintic's)")
+    main_sequence: str = _choice("linear", ("linear", "saturating"),
+                                 "linear: dt = d theta + D0; saturating: Vpeak = Vmax (1 - exp(-A/c))")
+    vmax_deg_s: float = _num(600.0, 50.0, 1500.0, "deg/s", "saturating main sequence: Vmax")
+    c_deg: float = _num(10.0, 0.5, 50.0, "deg", "saturating main sequence: amplitude constant c")
 
 
 @dataclass(frozen=True)
 class FixationParams(_Group):
-    """Fixation durations: normal truncated to [min_s, max_s] by rejection."""
+    """Fixation durations: a family truncated to [min_s, max_s] by rejection."""
     section: ClassVar[str] = "fixation"
-    mean_s: float = _num(1.081, 0.01, 60.0, "s", "mean of the (untruncated) normal")
-    sd_s: float = _num(2.9016, 0.0, 60.0, "s", "SD of the (untruncated) normal")
+    family: str = _choice("truncnormal", ("truncnormal", "gamma", "lognormal", "exgauss"),
+                          "duration law (mean_s, sd_s are its untruncated moments)")
+    mean_s: float = _num(1.081, 0.01, 60.0, "s", "mean of the (untruncated) law")
+    sd_s: float = _num(2.9016, 0.0, 60.0, "s", "SD of the (untruncated) law")
+    exgauss_tau_s: float = _num(0.3, 0.0, 60.0, "s",
+                                "exgauss: mean of the exponential part (of mean_s)")
     min_s: float = _num(0.1, 0.001, 60.0, "s", "shortest fixation")
     max_s: float = _num(10.0, 0.001, 600.0, "s", "longest fixation")
     latency_s: float = _num(0.2, 0.0, 5.0, "s",
@@ -103,6 +134,12 @@ class FixationParams(_Group):
         if self.min_s >= self.max_s:
             raise ParamError(f"fixation.min_s = {self.min_s:g} must be below "
                              f"fixation.max_s = {self.max_s:g}")
+        if self.family in ("gamma", "lognormal") and self.sd_s <= 0:
+            raise ParamError(f"fixation.sd_s must be above 0 for the {self.family} family")
+        if self.family == "exgauss" and self.exgauss_tau_s >= self.mean_s:
+            raise ParamError(f"fixation.exgauss_tau_s = {self.exgauss_tau_s:g} must be below "
+                             f"fixation.mean_s = {self.mean_s:g} (the Gaussian part's mean is "
+                             "their difference)")
 
 
 @dataclass(frozen=True)
@@ -148,6 +185,13 @@ class BlinkParams(_Group):
     duration_min_ms: float = _num(40.0, 1.0, 2000.0, "ms", "shortest blink")
     duration_max_ms: float = _num(600.0, 1.0, 5000.0, "ms", "longest blink")
     closing_fraction: float = _num(0.4, 0.05, 0.95, "", "fraction of the blink spent closing")
+    duration_family: str = _choice("truncnormal", ("truncnormal", "lognormal"),
+                                   "duration law (duration_mean_ms, duration_sd_ms its moments)")
+    artefact_down_deg: float = _num(0.0, 0.0, 20.0, "deg",
+                                    "tracked gaze dips down by this much at full closure "
+                                    "(the lid covers the pupil from above)")
+    artefact_nasal_deg: float = _num(0.0, 0.0, 20.0, "deg",
+                                     "tracked gaze moves nasally (-x) by this much at full closure")
 
     def _check(self) -> None:
         if self.duration_min_ms >= self.duration_max_ms:
@@ -170,14 +214,142 @@ class TrackerParams(_Group):
     enabled: bool = _flag(True, "add white tracker noise to the reported gaze")
     sigma_deg: float = _num(0.05, 0.0, 5.0, "deg", "SD of the white tracker noise")
     loss_in_blinks: bool = _flag(True, "report NaN gaze and pupil while the lids are shut")
+    loss_openness: float = _num(1.0, 0.0, 1.0, "",
+                                "in a blink, data are lost while the openness is below this "
+                                "(1: the whole blink, the chapter)")
+    noise: str = _choice("white", ("white", "coloured"),
+                         "white: N(0, sigma_deg) per sample; coloured: 1/f^alpha noise set by "
+                         "its RMS sample-to-sample deviation and STD (Niehorster et al. 2020)")
+    rms_s2s_deg: float = _num(0.02, 0.0, 5.0, "deg",
+                              "coloured noise: RMS sample-to-sample deviation (per axis)")
+    std_deg: float = _num(0.02, 0.0, 5.0, "deg", "coloured noise: STD (per axis)")
+    dropout_rate_per_min: float = _num(0.0, 0.0, 600.0, "1/min",
+                                       "random data loss besides blinks: events per minute")
+    dropout_median_ms: float = _num(20.0, 1.0, 5000.0, "ms",
+                                    "median duration of a data-loss event (lognormal, SD 1 "
+                                    "in log units)")
+
+    def _check(self) -> None:
+        if self.noise == "coloured" and self.std_deg > 0:
+            r = self.rms_s2s_deg / self.std_deg
+            if not COLOURED_RATIO[0] <= r <= COLOURED_RATIO[1]:
+                raise ParamError(
+                    f"tracker.rms_s2s_deg / tracker.std_deg = {r:.3g} cannot be reached by "
+                    f"1/f^alpha noise with alpha in [0, 2]; allowed: {COLOURED_RATIO[0]:.3g} "
+                    f"to {COLOURED_RATIO[1]:.3g} (sqrt 2 is white)")
 
 
 @dataclass(frozen=True)
 class SamplingParams(_Group):
-    """The tracker's sampling clock: periods N(1000/F, sd) ms."""
+    """The tracker's sampling clock: periods N(1000/F, sd) ms, or a jittered grid."""
     section: ClassVar[str] = "sampling"
     rate_hz: float = _num(1000.0, 1.0, 10000.0, "Hz", "nominal sampling rate F")
-    period_sd_ms: float = _num(0.5, 0.0, 100.0, "ms", "SD of the sampling period")
+    period_sd_ms: float = _num(0.5, 0.0, 100.0, "ms", "SD of the sampling period (chapter clock)")
+    clock: str = _choice("chapter", ("chapter", "grid"),
+                         "chapter: periods N(1000/F, sd); grid: sample k at k/F plus jitter")
+    jitter_ms: float = _num(0.0, 0.0, 100.0, "ms",
+                            "grid clock: SD of the timestamp jitter, clipped to a quarter "
+                            "period (no interval under half a period)")
+
+
+@dataclass(frozen=True)
+class PsoParams(_Group):
+    """Post-saccadic oscillations: the saccade overshoots, then swings back, damped."""
+    section: ClassVar[str] = "pso"
+    enabled: bool = _flag(False, "post-saccadic oscillations on")
+    probability: float = _num(0.95, 0.0, 1.0, "", "share of saccades followed by a PSO")
+    overshoot_deg: float = _num(0.15, 0.0, 5.0, "deg", "median overshoot of a 1 deg saccade")
+    overshoot_exponent: float = _num(0.2, 0.0, 1.0, "",
+                                     "overshoot grows as amplitude^exponent")
+    overshoot_sd: float = _num(0.4, 0.0, 2.0, "log units", "lognormal spread of the overshoot")
+    freq_hz: float = _num(25.0, 5.0, 100.0, "Hz", "oscillation frequency")
+    damping: float = _num(0.4, 0.0, 1.0, "", "damping ratio zeta of the oscillation")
+    duration_ms: float = _num(20.0, 2.0, 200.0, "ms", "length of the labelled PSO")
+
+
+@dataclass(frozen=True)
+class DriftParams(_Group):
+    """Fixational drift: an Ornstein-Uhlenbeck walk from each fixation's landing point."""
+    section: ClassVar[str] = "drift"
+    enabled: bool = _flag(False, "drift on")
+    diffusion_deg2_s: float = _num(0.02, 0.0, 5.0, "deg^2/s",
+                                   "diffusion constant D per axis (MSD = 2 D t per axis at short t)")
+    tau_s: float = _num(1.0, 0.01, 100.0, "s", "relaxation time of the walk")
+
+
+@dataclass(frozen=True)
+class TremorParams(_Group):
+    """Ocular tremor: small band-limited noise on the eye position."""
+    section: ClassVar[str] = "tremor"
+    enabled: bool = _flag(False, "tremor on")
+    rms_deg: float = _num(0.004, 0.0, 1.0, "deg", "RMS per axis")
+    f_lo_hz: float = _num(40.0, 1.0, 1000.0, "Hz", "lower band edge")
+    f_hi_hz: float = _num(100.0, 2.0, 2000.0, "Hz", "upper band edge")
+
+    def _check(self) -> None:
+        if self.f_lo_hz >= self.f_hi_hz:
+            raise ParamError(f"tremor.f_lo_hz = {self.f_lo_hz:g} must be below "
+                             f"tremor.f_hi_hz = {self.f_hi_hz:g}")
+
+
+@dataclass(frozen=True)
+class MicrosaccadeParams(_Group):
+    """Microsaccades in fixations: on the main sequence, aimed back at the look point."""
+    section: ClassVar[str] = "microsaccade"
+    enabled: bool = _flag(False, "microsaccades on")
+    rate_hz: float = _num(1.0, 0.01, 10.0, "1/s", "mean rate during fixation")
+    min_interval_s: float = _num(0.15, 0.0, 5.0, "s",
+                                 "refractory time after any saccade (intervals are this plus "
+                                 "an exponential)")
+    amplitude_median_deg: float = _num(0.3, 0.01, 2.0, "deg", "median amplitude (lognormal)")
+    amplitude_sd: float = _num(0.5, 0.0, 2.0, "log units", "lognormal spread of the amplitude")
+    aim: float = _num(2.0, 0.0, 50.0, "",
+                      "von Mises concentration of the direction about the way back to the "
+                      "look point (0: any direction; large: straight back)")
+
+    def _check(self) -> None:
+        if self.min_interval_s * self.rate_hz >= 1.0:
+            raise ParamError(f"microsaccade.min_interval_s = {self.min_interval_s:g} must be "
+                             f"below 1 / microsaccade.rate_hz = {1 / self.rate_hz:g} s")
+
+
+@dataclass(frozen=True)
+class CorrectiveParams(_Group):
+    """Undershooting primary saccades followed by a small corrective saccade."""
+    section: ClassVar[str] = "corrective"
+    enabled: bool = _flag(False, "undershoot and corrective saccades on")
+    gain_mean: float = _num(0.93, 0.5, 1.0, "", "mean gain of the primary saccade")
+    gain_sd: float = _num(0.04, 0.0, 0.3, "", "SD of the gain")
+    probability: float = _num(0.8, 0.0, 1.0, "",
+                              "probability of a corrective saccade after an undershoot")
+    min_error_deg: float = _num(0.3, 0.0, 10.0, "deg",
+                                "errors below this are left to fixational movements")
+    latency_mean_ms: float = _num(150.0, 10.0, 1000.0, "ms", "mean latency (lognormal)")
+    latency_sd_ms: float = _num(60.0, 0.0, 1000.0, "ms", "SD of the latency")
+
+
+@dataclass(frozen=True)
+class FreeViewParams(_Group):
+    """The free-viewing source: saccades of skewed amplitude, horizontally biased."""
+    section: ClassVar[str] = "freeview"
+    enabled: bool = _flag(False, "free viewing is the default source (instead of random)")
+    amplitude_median_deg: float = _num(5.0, 0.1, 60.0, "deg", "median amplitude (gamma law)")
+    amplitude_shape: float = _num(2.0, 0.5, 20.0, "", "gamma shape of the amplitude")
+    horizontal_bias: float = _num(1.0, 0.0, 20.0, "",
+                                  "von Mises concentration of the direction about the "
+                                  "horizontal (0: isotropic)")
+    extent_x_deg: float = _num(20.0, 0.5, 90.0, "deg", "half width of the screen")
+    extent_y_deg: float = _num(12.0, 0.5, 90.0, "deg", "half height of the screen")
+
+    def _check(self) -> None:
+        k = self.amplitude_shape
+        # the gamma law's mean from its median (Wilson-Hilferty approximation)
+        mean = self.amplitude_median_deg * k / max(k - 1.0 / 3.0 + 0.02 / k, 1e-9)
+        if 2 * min(self.extent_x_deg, self.extent_y_deg) < mean:
+            raise ParamError(
+                f"freeview extent {self.extent_x_deg:g} x {self.extent_y_deg:g} deg (half "
+                f"sizes) is too small for a mean amplitude of {mean:.3g} deg; allowed: "
+                "a full size at least the mean amplitude")
 
 
 @dataclass(frozen=True)
@@ -200,7 +372,9 @@ _GROUPS: dict[str, type] = {
     "saccade": SaccadeParams, "fixation": FixationParams, "jitter": JitterParams,
     "pupil": PupilParams, "blink": BlinkParams, "lid": LidParams,
     "tracker": TrackerParams, "sampling": SamplingParams, "clock": ClockParams,
-    "geometry": GeometryParams,
+    "geometry": GeometryParams, "pso": PsoParams, "drift": DriftParams,
+    "tremor": TremorParams, "microsaccade": MicrosaccadeParams,
+    "corrective": CorrectiveParams, "freeview": FreeViewParams,
 }
 
 
@@ -217,6 +391,12 @@ class Params:
     sampling: SamplingParams = field(default_factory=SamplingParams)
     clock: ClockParams = field(default_factory=ClockParams)
     geometry: GeometryParams = field(default_factory=GeometryParams)
+    pso: PsoParams = field(default_factory=PsoParams)
+    drift: DriftParams = field(default_factory=DriftParams)
+    tremor: TremorParams = field(default_factory=TremorParams)
+    microsaccade: MicrosaccadeParams = field(default_factory=MicrosaccadeParams)
+    corrective: CorrectiveParams = field(default_factory=CorrectiveParams)
+    freeview: FreeViewParams = field(default_factory=FreeViewParams)
 
     def __post_init__(self) -> None:
         for name, cls in _GROUPS.items():
@@ -239,6 +419,17 @@ class Params:
         if hi >= 0.5 * fs:
             raise ParamError(f"jitter.f_hi_hz = {hi:g} must be below half the noise rate "
                              f"({0.5 * fs:g} Hz)")
+        if self.tremor.enabled and self.tremor.f_hi_hz >= 0.5 * fs:
+            raise ParamError(f"tremor.f_hi_hz = {self.tremor.f_hi_hz:g} must be below half "
+                             f"the noise rate ({0.5 * fs:g} Hz)")
+        if self.pso.enabled and self.pso.duration_ms * 1e-3 >= self.fixation.min_s:
+            raise ParamError(f"pso.duration_ms = {self.pso.duration_ms:g} must be shorter than "
+                             f"the shortest fixation (fixation.min_s = {self.fixation.min_s:g} s)")
+        if (self.sampling.clock == "grid"
+                and self.sampling.jitter_ms > 1000.0 / self.sampling.rate_hz):
+            raise ParamError(f"sampling.jitter_ms = {self.sampling.jitter_ms:g} is too large "
+                             f"for sampling.rate_hz = {self.sampling.rate_hz:g}; allowed: up to "
+                             f"one period ({1000.0 / self.sampling.rate_hz:.3g} ms)")
         plo, phi = jitter_band_hz(self.pupil.f0_hz, fs, None, None)
         if not plo < phi:
             raise ParamError(f"pupil.f0_hz = {self.pupil.f0_hz:g} is too high for "

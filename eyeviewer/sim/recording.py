@@ -12,7 +12,7 @@ if TYPE_CHECKING:
     from .params import Params
 
 NS = 1_000_000_000
-LABELS = ("fixation", "saccade", "blink")
+LABELS = ("fixation", "saccade", "blink", "pso")
 
 #: Export columns, in order (ARCHITECTURE.md, gaze data format).
 COLUMNS = ("timestamp", "x_coordinate", "y_coordinate", "pupil_size", "x_clean", "y_clean",
@@ -28,7 +28,7 @@ COLUMN_INFO: dict[str, tuple[str, str]] = {
     "x_target": ("deg", "horizontal look point (the current target)"),
     "y_target": ("deg", "vertical look point (the current target)"),
     "lid_openness": ("1", "eyelid openness, 1 open to 0 shut"),
-    "label": ("", "ground truth: fixation, saccade or blink"),
+    "label": ("", "ground truth: fixation, saccade, blink or pso (post-saccadic oscillation)"),
 }
 
 

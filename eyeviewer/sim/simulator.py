@@ -34,16 +34,24 @@ from numpy.typing import NDArray
 
 from .distributions import truncated_normal, truncated_normal_mean
 from .geometry import amplitude_deg_scalar as amplitude_deg
-from .noise import NoiseProcess, tilt_filter_sos
+from scipy.signal import sosfilt
+
+from .noise import (NoiseProcess, band_sos, coloured_filter, ou_sos, steady_state_zi,
+                    tilt_filter_sos)
 from .params import Params, jitter_band_hz
 from .recording import LABELS, Recording, SampleBlock, build_events
-from .saccade import quintic
-from .sources import InteractiveSource, LookPoint, LookPointSource, RandomSource
+from .saccade import beta_profile, pso_response, quintic
+from .schedule import BlinkSchedule, LossSchedule, covered
+from .sources import FreeViewSource, InteractiveSource, LookPointSource, RandomSource
+from .timeline import BLINK, FIX, OPEN, PSO, SAC, Segments, Timeline
 
 NS = 1_000_000_000
-OPEN = np.iinfo(np.int64).max // 4   # end time of an open-ended fixation
-FIX, SAC, BLINK = 0, 1, 2
-STREAMS = ("timeline", "source", "blink", "jitter_x", "jitter_y", "pupil", "period", "tracker")
+__all__ = ["EyeState", "Simulator", "simulate", "OPEN", "FIX", "SAC", "BLINK", "PSO"]
+#: every random stream, by name; new ones go at the end (a stream is the seed's
+#: child at its index, so the earlier ones stay what they were)
+STREAMS = ("timeline", "source", "blink", "jitter_x", "jitter_y", "pupil", "period", "tracker",
+           "micro", "pso", "corrective", "drift_x", "drift_y", "tremor_x", "tremor_y",
+           "dropout", "tracker_colour")
 
 
 @dataclass(frozen=True)
@@ -95,6 +103,20 @@ def _pupil_filter(p: Params) -> tuple[NDArray[np.float64] | None, int]:
     return _noise_filter(q.alpha, q.f0_hz, p.clock.noise_rate_hz, None, None)
 
 
+def _drift_filter(p: Params) -> tuple[NDArray[np.float64], int]:
+    d = p.drift
+    fs = p.clock.noise_rate_hz
+    return ou_sos(d.diffusion_deg2_s, d.tau_s, fs), int(math.ceil(5.0 * d.tau_s * fs))
+
+
+def _tremor_filter(p: Params) -> tuple[NDArray[np.float64], int]:
+    r = p.tremor
+    fs = p.clock.noise_rate_hz
+    hi = min(r.f_hi_hz, 0.49 * fs)
+    lo = min(r.f_lo_hz, 0.5 * hi)
+    return band_sos(r.rms_deg, lo, hi, fs), int(math.ceil(5.0 / (2.0 * math.pi * lo) * fs))
+
+
 class _Buffered:
     """Standard normals from one generator, drawn in chunks, consumed in order."""
 
@@ -119,28 +141,6 @@ class _Buffered:
         return out
 
 
-class _Grow:
-    """Column store with capacity doubling (event tables that grow forward)."""
-
-    def __init__(self, dtypes: dict[str, type]) -> None:
-        self._cols = {k: np.zeros(64, dtype=t) for k, t in dtypes.items()}
-        self.n = 0
-
-    def append(self, **row: float) -> None:
-        if self.n == next(iter(self._cols.values())).size:
-            for k, v in self._cols.items():
-                self._cols[k] = np.concatenate([v, np.zeros_like(v)])
-        for k, v in row.items():
-            self._cols[k][self.n] = v
-        self.n += 1
-
-    def __getitem__(self, key: str) -> NDArray:
-        return self._cols[key][:self.n]
-
-    def set_last(self, key: str, value: float) -> None:
-        self._cols[key][self.n - 1] = value
-
-
 class Simulator:
     """The eye-movement model with its own clocks.
 
@@ -162,7 +162,10 @@ class Simulator:
                  source: LookPointSource | None = None) -> None:
         self._params = params or Params()
         self.seed = int(seed)
-        self.source = source if source is not None else RandomSource()
+        if source is None:
+            fv = self._params.freeview
+            source = FreeViewSource(fv) if fv.enabled else RandomSource()
+        self.source = source
         self.reset()
 
     # ------------------------------------------------------------------ setup
@@ -179,20 +182,44 @@ class Simulator:
         self._jx = NoiseProcess(jsos, fs, self._rng["jitter_x"], jsettle)
         self._jy = NoiseProcess(jsos, fs, self._rng["jitter_y"], jsettle)
         self._pupil = NoiseProcess(psos, fs, self._rng["pupil"], psettle)
+        dsos, dsettle = _drift_filter(p)
+        self._dx = NoiseProcess(dsos, fs, self._rng["drift_x"], dsettle)
+        self._dy = NoiseProcess(dsos, fs, self._rng["drift_y"], dsettle)
+        tsos, tsettle = _tremor_filter(p)
+        self._tx = NoiseProcess(tsos, fs, self._rng["tremor_x"], tsettle)
+        self._ty = NoiseProcess(tsos, fs, self._rng["tremor_y"], tsettle)
+        self._procs = (self._jx, self._jy, self._pupil, self._dx, self._dy, self._tx, self._ty)
         self._periods = _Buffered(self._rng["period"])
         self._tracker = _Buffered(self._rng["tracker"])
+        self._colour_zi: NDArray[np.float64] | None = None
+        self._colour_sos: NDArray[np.float64] | None = None
         self._t_ns = 0
         self._next_sample_ns = 0
+        self._next_k = 0                   # index of the next sample on the grid clock
         self._pending: list[SampleBlock] = []
-        self._seg = _Grow({"t0": np.int64, "t1": np.int64, "kind": np.int8, "x0": float,
-                           "y0": float, "x1": float, "y1": float, "tx": float, "ty": float,
-                           "dur": float})
-        self._blk = _Grow({"t0": np.int64, "tc": np.int64, "t1": np.int64})
-        self._blink_cursor_ns = 0
-        self._next_lp: LookPoint | None = None
-        self._sac_lp_duration: float | None = None
-        first = self.source.first(self._rng["source"])
-        self._start_fixation(0, first.x_deg, first.y_deg, first)
+        self._blinks = BlinkSchedule(p, self._rng["blink"], self._grid)
+        self._losses = LossSchedule(p, self._rng["dropout"], self._grid)
+        self._tl = Timeline(p, self._rng, self.source, self._grid, self._drift_at)
+        self._tl.start()
+
+    def _drift_at(self, t_ns: int) -> tuple[float, float]:
+        """The drift process at ``t_ns`` (0 when drift is off)."""
+        if not self._params.drift.enabled:
+            return 0.0, 0.0
+        gi = NoiseProcess.grid_index(np.array([t_ns], dtype=np.int64), self._dx.fs_hz)
+        return float(self._dx.at_index(gi)[0]), float(self._dy.at_index(gi)[0])
+
+    @property
+    def timeline(self) -> Segments:
+        """The planned segments (read only): columns ``t0, t1`` (ns), ``kind``
+        (0 fixation, 1 saccade, 3 PSO), ``sub`` (saccades: 0 primary, 1 corrective,
+        2 micro), ``x0, y0, x1, y1, tx, ty`` (deg), ``dur`` (ns)."""
+        return self._tl.seg
+
+    @property
+    def blinks(self) -> Segments:
+        """The blink schedule (read only): columns ``t0, tc, t1`` (ns)."""
+        return self._blinks.rows
 
     @property
     def params(self) -> Params:
@@ -217,6 +244,8 @@ class Simulator:
             raise ValueError("clock.noise_rate_hz cannot change while running; "
                              "create a new Simulator")
         self._params = params
+        for part in (self._tl, self._blinks, self._losses):
+            part.params = params
         jkeys = ("alpha", "f0_hz", "f_lo_hz", "f_hi_hz")
         if any(getattr(params.jitter, k) != getattr(old.jitter, k) for k in jkeys):
             sos = _jitter_filter(params)[0]
@@ -224,15 +253,24 @@ class Simulator:
             self._jy.set_filter(sos)
         if (params.pupil.alpha, params.pupil.f0_hz) != (old.pupil.alpha, old.pupil.f0_hz):
             self._pupil.set_filter(_pupil_filter(params)[0])
+        if params.drift != old.drift:
+            sos = _drift_filter(params)[0]
+            self._dx.set_filter(sos)
+            self._dy.set_filter(sos)
+        if params.tremor != old.tremor:
+            sos = _tremor_filter(params)[0]
+            self._tx.set_filter(sos)
+            self._ty.set_filter(sos)
+        if (params.tracker.noise, params.tracker.rms_s2s_deg, params.tracker.std_deg) != (
+                old.tracker.noise, old.tracker.rms_s2s_deg, old.tracker.std_deg):
+            self._colour_sos = None     # re-made (and its state kept) at the next sample
 
     def set_source(self, source: LookPointSource) -> None:
         """Switch the look point source; the next look point comes from it."""
         self.source = source
         self.source.reset()
-        i = self._seg.n - 1
-        if self._seg["kind"][i] == FIX:
-            self._next_lp = None
-            self._plan_after_fixation(max(int(self._seg["t0"][i]), self._t_ns))
+        self._tl.source = source
+        self._tl.restart_source(self._t_ns)
 
     # --------------------------------------------------------------- timeline
     def _grid(self, seconds: float, at_least_one: bool = True) -> int:
@@ -240,32 +278,6 @@ class Simulator:
         h = int(round(self._params.clock.h_s * NS))
         k = math.ceil(seconds * NS / h - 1e-9)
         return max(k, 1 if at_least_one else 0) * h
-
-    def _start_fixation(self, t0: int, x: float, y: float, lp: LookPoint) -> None:
-        self._seg.append(t0=t0, t1=OPEN, kind=FIX, x0=x, y0=y, x1=x, y1=y,
-                         tx=lp.x_deg, ty=lp.y_deg, dur=1.0)
-        self._plan_after_fixation(t0, own_duration=lp.duration_s)
-
-    def _plan_after_fixation(self, start_ns: int, own_duration: float | None = None) -> None:
-        """Choose the next look point and when the current (last) fixation ends.
-
-        The fixation ends ``start_ns`` + its duration (from the look point, the
-        fixation model, or the interactive latency); with no next look point it
-        stays open until :meth:`set_target` gives one.
-        """
-        nxt = self.source.next(self._rng["source"])
-        if nxt is None:
-            self._seg.set_last("t1", OPEN)
-            return
-        self._next_lp = nxt
-        if self.source.interactive:
-            end = start_ns + self._grid(self._params.fixation.latency_s)
-        else:
-            f = self._params.fixation
-            dur = own_duration if own_duration is not None else truncated_normal(
-                self._rng["timeline"], f.mean_s, f.sd_s, f.min_s, f.max_s)
-            end = start_ns + self._grid(dur)
-        self._seg.set_last("t1", end)
 
     def set_target(self, x_deg: float, y_deg: float) -> None:
         """Set the next look point (interactive source; others switch to it).
@@ -279,81 +291,20 @@ class Simulator:
         if switched:
             cur = self.state()
             self.source = InteractiveSource(cur.target_x_deg, cur.target_y_deg)
+            self._tl.source = self.source
         self.source.set_target(x_deg, y_deg)
-        i = self._seg.n - 1
-        if self._seg["kind"][i] != FIX:
-            return  # taken up by the fixation that follows the saccade
-        t0, t1 = int(self._seg["t0"][i]), int(self._seg["t1"][i])
-        if t1 == OPEN or switched:
-            # (re)plan: the saccade follows after the latency, not after the end
-            # that the previous, non-interactive source had drawn
-            self._plan_after_fixation(max(t0, self._t_ns))
-        else:
-            self._next_lp = self.source.next(self._rng["source"])
+        self._tl.replan(self._t_ns, switched)
 
     def _extend(self, t_ns: int) -> None:
-        """Generate events until the timeline covers ``t_ns``."""
-        while True:
-            i = self._seg.n - 1
-            t1 = int(self._seg["t1"][i])
-            if t1 > t_ns or t1 == OPEN:
-                return
-            kind = self._seg["kind"][i]
-            if kind == FIX:
-                lp = self._next_lp
-                self._next_lp = None
-                assert lp is not None
-                self._start_saccade(t1, float(self._seg["x1"][i]), float(self._seg["y1"][i]), lp)
-            else:
-                lp = LookPoint(float(self._seg["tx"][i]), float(self._seg["ty"][i]),
-                               self._sac_lp_duration)
-                self._start_fixation(t1, float(self._seg["x1"][i]), float(self._seg["y1"][i]), lp)
-
-    def _start_saccade(self, t0: int, x0: float, y0: float, lp: LookPoint) -> None:
-        s = self._params.saccade
-        tx, ty = lp.x_deg, lp.y_deg
-        theta = amplitude_deg(x0, y0, tx, ty)
-        x1, y1 = tx, ty
-        noise_ms = 0.0
-        if s.stochastic:
-            rng = self._rng["timeline"]
-            if theta > 0:
-                landed = max(0.0, theta + s.targeting_error * theta * rng.standard_normal())
-                x1 = x0 + (tx - x0) * landed / theta
-                y1 = y0 + (ty - y0) * landed / theta
-            noise_ms = s.duration_noise_ms * rng.standard_normal()
-        self._sac_lp_duration = lp.duration_s
-        amp = amplitude_deg(x0, y0, x1, y1)
-        if amp < 1e-9:   # nothing to move: the next fixation starts at once
-            self._start_fixation(t0, x0, y0, lp)
-            return
-        dt_s = max((s.d_ms_per_deg * amp + s.d0_ms + noise_ms) * 1e-3, 1e-6)
-        self._seg.append(t0=t0, t1=t0 + self._grid(dt_s), kind=SAC, x0=x0, y0=y0, x1=x1, y1=y1,
-                         tx=tx, ty=ty, dur=dt_s * NS)
-
-    def _extend_blinks(self, t_ns: int) -> None:
-        b = self._params.blink
-        while self._blink_cursor_ns <= t_ns:
-            if b.rate_per_min <= 0:
-                self._blink_cursor_ns = t_ns + 1
-                return
-            rng = self._rng["blink"]
-            lo, hi = b.duration_min_ms, b.duration_max_ms
-            mean_dur_s = truncated_normal_mean(b.duration_mean_ms, b.duration_sd_ms, lo, hi) * 1e-3
-            gap_mean = max(60.0 / b.rate_per_min - mean_dur_s, 0.05)
-            # intervals are capped at 1e7 s (116 days) to stay far inside int64 ns
-            onset = self._blink_cursor_ns + self._grid(min(rng.exponential(gap_mean), 1e7), False)
-            dur = truncated_normal(rng, b.duration_mean_ms, b.duration_sd_ms, lo, hi) * 1e-3
-            total = self._grid(dur)
-            close = min(self._grid(b.closing_fraction * dur), total - 1)
-            self._blk.append(t0=onset, tc=onset + max(close, 1), t1=onset + total)
-            self._blink_cursor_ns = onset + total
+        self._tl.extend(t_ns)
+        self._blinks.extend(t_ns)
+        self._losses.extend(t_ns)
 
     # -------------------------------------------------------------- evaluation
     def _evaluate(self, t: NDArray[np.int64], tracked: bool) -> dict[str, NDArray]:
         """All signals at times ``t`` (int64 ns, non-decreasing)."""
         p = self._params
-        seg = self._seg
+        seg = self._tl.seg
         # t is sorted: find the segments spanned, then expand (cheaper than a
         # binary search per sample).
         st0 = seg["t0"]
@@ -368,19 +319,50 @@ class Simulator:
 
             def col(name: str) -> NDArray:
                 return np.repeat(seg[name][lo:hi + 1], counts)
-        u = (t - col("t0")) / col("dur")
-        hq = quintic(u)
+        kinds = seg["kind"][lo:hi + 1]
+        label = col("kind")
         x0, y0 = col("x0"), col("y0")
-        x = x0 + hq * (col("x1") - x0)
-        y = y0 + hq * (col("y1") - y0)
+        if not (kinds > SAC).any() and not (seg["pa"][lo:hi + 1] > 0).any():
+            # the chapter's segments only: one quintic over all samples
+            hq = quintic((t - col("t0")) / col("dur"))
+            x = x0 + hq * (col("x1") - x0)
+            y = y0 + hq * (col("y1") - y0)
+        else:
+            x, y = x0.copy(), y0.copy()
+            t0, dur = col("t0"), col("dur")
+            dx1, dy1 = col("x1") - x0, col("y1") - y0
+            pa, pb = col("pa"), col("pb")
+            sac = label == SAC
+            u = (t[sac] - t0[sac]) / dur[sac]
+            skew = pa[sac] > 0
+            h = quintic(u)
+            if skew.any():
+                h[skew] = beta_profile(u[skew], pa[sac][skew], pb[sac][skew])
+            x[sac] += h * dx1[sac]
+            y[sac] += h * dy1[sac]
+            pso = label == PSO
+            if pso.any():
+                tau = (t[pso] - t0[pso]) / NS
+                r = 1.0 - pso_response(tau, pa[pso], pb[pso], dur[pso] / NS)
+                x[pso] += r * dx1[pso]
+                y[pso] += r * dy1[pso]
         gi = NoiseProcess.grid_index(t, self._jx.fs_hz)
+        if p.drift.enabled:
+            fix = label == FIX
+            if fix.any():
+                x[fix] += self._dx.at_index(gi)[fix] - col("dx")[fix]
+                y[fix] += self._dy.at_index(gi)[fix] - col("dy")[fix]
         if p.jitter.enabled and p.jitter.sigma_deg > 0:
             x += p.jitter.sigma_deg * self._jx.at_index(gi)
             y += p.jitter.sigma_deg * self._jy.at_index(gi)
-        label = col("kind")
+        if p.tremor.enabled and p.tremor.rms_deg > 0:
+            x += self._tx.at_index(gi)
+            y += self._ty.at_index(gi)
+        label = label.copy()
         lid = np.ones(t.shape)
-        if p.blink.enabled and self._blk.n:
-            b0, bc, b1 = self._blk["t0"], self._blk["tc"], self._blk["t1"]
+        blk = self._blinks.rows
+        if p.blink.enabled and blk.n:
+            b0, bc, b1 = blk["t0"], blk["tc"], blk["t1"]
             first = int(np.searchsorted(b1, t[0], side="right"))   # first blink ending after t[0]
             last = int(np.searchsorted(b0, t[-1], side="right"))   # blinks starting <= t[-1]
             for j in range(first, last):
@@ -400,34 +382,76 @@ class Simulator:
         out = {"t_ns": t, "x_clean": x, "y_clean": y, "x_target": col("tx"),
                "y_target": col("ty"), "pupil_mm": pupil, "lid": lid, "label": label}
         if tracked:
-            n = t.size
-            z = self._tracker.take(2 * n).reshape(n, 2)
-            tr = p.tracker
-            if tr.enabled and tr.sigma_deg > 0:
-                xt = x + tr.sigma_deg * z[:, 0]
-                yt = y + tr.sigma_deg * z[:, 1]
-            else:
-                xt, yt = x.copy(), y.copy()
-            pt = pupil.copy()
-            if tr.loss_in_blinks:
-                lost = label == BLINK
-                xt[lost] = np.nan
-                yt[lost] = np.nan
-                pt[lost] = np.nan
-            out.update(x=xt, y=yt, pupil_tracked=pt)
+            out.update(self._track(t, x, y, pupil, lid, label))
         return out
 
-    def _sample_chunk(self, t_end: int, max_k: int) -> NDArray[np.int64]:
-        """Up to ``max_k`` sample times in [next sample, t_end], consuming their periods.
+    def _track(self, t: NDArray[np.int64], x: NDArray[np.float64], y: NDArray[np.float64],
+               pupil: NDArray[np.float64], lid: NDArray[np.float64],
+               label: NDArray[np.int8]) -> dict[str, NDArray]:
+        """What the tracker reports: noise, blink artefacts and data loss."""
+        p = self._params
+        n = t.size
+        z = self._tracker.take(2 * n).reshape(n, 2)
+        tr = p.tracker
+        if tr.enabled and tr.noise == "coloured" and tr.std_deg > 0:
+            if self._colour_sos is None:
+                sos, settle = coloured_filter(tr.rms_s2s_deg, tr.std_deg)
+                if self._colour_zi is None:
+                    warm = self._rng["tracker_colour"].standard_normal((settle, 2))
+                    zi = np.stack([steady_state_zi(sos, warm[:, k]) for k in range(2)], axis=-1)
+                else:   # the filter changed: keep its state's scale
+                    zi = self._colour_zi
+                self._colour_sos, self._colour_zi = sos, zi
+            e, self._colour_zi = sosfilt(self._colour_sos, z, axis=0, zi=self._colour_zi)
+            xt, yt = x + e[:, 0], y + e[:, 1]
+        elif tr.enabled and tr.sigma_deg > 0:
+            xt = x + tr.sigma_deg * z[:, 0]
+            yt = y + tr.sigma_deg * z[:, 1]
+        else:
+            xt, yt = x.copy(), y.copy()
+        pt = pupil.copy()
+        b = p.blink
+        if b.artefact_down_deg > 0 or b.artefact_nasal_deg > 0:
+            shut = 1.0 - lid
+            yt -= b.artefact_down_deg * shut
+            xt -= b.artefact_nasal_deg * shut
+        lost = np.zeros(n, dtype=bool)
+        if tr.loss_in_blinks:
+            lost |= (label == BLINK) & (lid < tr.loss_openness) if tr.loss_openness < 1.0 \
+                else label == BLINK
+        if tr.dropout_rate_per_min > 0 and self._losses.rows.n:
+            rows = self._losses.rows
+            lost |= covered(t, rows["t0"], rows["t1"])
+        xt[lost] = np.nan
+        yt[lost] = np.nan
+        pt[lost] = np.nan
+        return {"x": xt, "y": yt, "pupil_tracked": pt}
 
-        Sample j's successor comes ``max(rint(1e9/F + sd z_j), 1)`` ns later, z_j
-        being the j-th draw of the period stream, whatever the chunking.
+    def _sample_chunk(self, t_end: int, max_k: int) -> NDArray[np.int64]:
+        """Up to ``max_k`` sample times in [next sample, t_end], consuming their draws.
+
+        Chapter clock: sample j's successor comes ``max(rint(1e9/F + sd z_j), 1)`` ns
+        later, z_j being the j-th draw of the period stream.  Grid clock: sample k
+        is at ``rint(k 1e9/F + clip(sd z_k, +-1e9/(4F)))``.  Either way, whatever
+        the chunking.
         """
         nxt = self._next_sample_ns
         if nxt > t_end:
             return np.zeros(0, dtype=np.int64)
         p = self._params
         nominal = NS / p.sampling.rate_hz
+        if p.sampling.clock == "grid":
+            k = min(int((t_end - nxt) / nominal * 1.02) + 16, max_k)
+            idx = self._next_k + np.arange(k + 1, dtype=np.float64)
+            jit = np.clip(self._periods.peek(k + 1) * (p.sampling.jitter_ms * 1e6),
+                          -0.25 * nominal, 0.25 * nominal)
+            times = np.maximum(np.rint(idx * nominal + jit).astype(np.int64), 0)
+            times[0] = nxt
+            m = min(int(np.searchsorted(times, t_end, side="right")), k)
+            self._periods.take(m)
+            self._next_k += m
+            self._next_sample_ns = int(times[m])
+            return times[:m]
         sd = p.sampling.period_sd_ms * 1e6
         k = min(int((t_end - nxt) / nominal * 1.02) + 16, max_k)
         per = np.rint(self._periods.peek(k) * sd + nominal).astype(np.int64)
@@ -456,7 +480,6 @@ class Simulator:
         """The eye state at the current time (no time passes)."""
         t = np.array([self._t_ns], dtype=np.int64)
         self._extend(self._t_ns)
-        self._extend_blinks(self._t_ns)
         return self._make_state(self._evaluate(t, tracked=False))
 
     def advance(self, dt_s: float) -> EyeState:
@@ -474,7 +497,6 @@ class Simulator:
             raise ValueError("time cannot go backwards")
         self._t_ns = int(t_ns)
         self._extend(self._t_ns)
-        self._extend_blinks(self._t_ns)
         # Evaluate in cache-sized chunks, each written straight into the output
         # columns: the same values as one big call (every sample is a pure function
         # of its time and the streams), without gigabytes of temporaries.
@@ -496,11 +518,11 @@ class Simulator:
             for k in SampleBlock.KEYS:
                 out[k][pos:pos + m] = ev[k]
             pos += m
-            for proc in (self._jx, self._jy, self._pupil):
+            for proc in self._procs:
                 proc.trim(int(ts[-1]))
         if out is not None:
             self._pending.append(SampleBlock({k: v[:pos] for k, v in out.items()}))
-        for proc in (self._jx, self._jy, self._pupil):
+        for proc in self._procs:
             proc.trim(self._t_ns)
         return self.state()
 
@@ -518,8 +540,9 @@ class Simulator:
     def events(self, until_s: float | None = None) -> list[tuple[float, float, str]]:
         """Ground-truth events ``(onset_s, duration_s, trial_type)`` up to ``until_s``."""
         end = self._t_ns if until_s is None else int(round(until_s * NS))
-        blinks = self._blk if self._params.blink.enabled else None
-        return build_events(self._seg["t0"], self._seg["t1"], self._seg["kind"],
+        blinks = self._blinks.rows if self._params.blink.enabled else None
+        seg = self._tl.seg
+        return build_events(seg["t0"], seg["t1"], seg["kind"],
                             None if blinks is None else blinks["t0"],
                             None if blinks is None else blinks["t1"], end)
 

@@ -13,11 +13,14 @@ import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import TYPE_CHECKING, Iterable, Sequence
 
 import numpy as np
 
 from .distributions import truncated_normal
+
+if TYPE_CHECKING:
+    from .params import FreeViewParams, Params
 
 
 class SourceError(ValueError):
@@ -166,6 +169,54 @@ class RandomSource(LookPointSource):
         return LookPoint(x, y)
 
 
+class FreeViewSource(LookPointSource):
+    """Free viewing: each look point one saccade away, of gamma-distributed amplitude.
+
+    Amplitudes follow a gamma law with the given median and shape (right-skewed,
+    as in free viewing; e.g. Bahill et al. 1975, Tatler et al. 2008); directions
+    are horizontal-biased: the angle about left or right (chosen evenly) is von
+    Mises with concentration ``horizontal_bias``.  A point that would leave the
+    screen (``extent_x_deg``, ``extent_y_deg`` half sizes) is drawn again; after
+    50 tries the saccade heads for the screen's centre.
+    """
+
+    name = "freeview"
+
+    def __init__(self, params: "FreeViewParams | None" = None) -> None:
+        from .params import FreeViewParams
+        self.p = params or FreeViewParams()
+        self._last = (0.0, 0.0)
+
+    def reset(self) -> None:
+        self._last = (0.0, 0.0)
+
+    def _first(self, rng: np.random.Generator) -> LookPoint:
+        return LookPoint(0.0, 0.0)
+
+    def _next(self, rng: np.random.Generator) -> LookPoint:
+        p = self.p
+        k = p.amplitude_shape
+        from scipy.special import gammaincinv
+        scale = p.amplitude_median_deg / float(gammaincinv(k, 0.5))
+        x0, y0 = self._last
+        x = y = 0.0
+        for _ in range(50):
+            amp = rng.gamma(k, scale)
+            ang = rng.vonmises(0.0, p.horizontal_bias) if p.horizontal_bias > 0 else \
+                rng.uniform(-math.pi, math.pi)
+            if rng.random() < 0.5:
+                ang += math.pi
+            x, y = x0 + amp * math.cos(ang), y0 + amp * math.sin(ang)
+            if abs(x) <= p.extent_x_deg and abs(y) <= p.extent_y_deg:
+                break
+        else:
+            d = math.hypot(x0, y0)
+            f = min(amp / d, 1.0) if d > 0 else 0.0
+            x, y = x0 * (1 - f), y0 * (1 - f)
+        self._last = (float(x), float(y))
+        return LookPoint(float(x), float(y))
+
+
 class ReadingSource(LookPointSource):
     """Reading a page of text (after Campbell and Maglio 2001; Rayner 1998).
 
@@ -290,13 +341,18 @@ class ScriptSource(SequenceSource):
         super().__init__(read_script(path), loop=loop)
 
 
-SOURCE_NAMES = ("interactive", "calibration", "reading", "random", "script:FILE",
+SOURCE_NAMES = ("interactive", "calibration", "reading", "random", "freeview", "script:FILE",
                 "recorded:FILE")
 
 
-def make_source(spec: str) -> LookPointSource:
-    """Build a source from its CLI spelling (see :data:`SOURCE_NAMES`)."""
+def make_source(spec: str, params: "Params | None" = None) -> LookPointSource:
+    """Build a source from its CLI spelling (see :data:`SOURCE_NAMES`).
+
+    ``freeview`` takes its settings from ``params.freeview``.
+    """
     kind, _, arg = spec.partition(":")
+    if kind == "freeview" and not arg:
+        return FreeViewSource(params.freeview if params is not None else None)
     if kind == "interactive" and not arg:
         return InteractiveSource()
     if kind == "calibration" and not arg:

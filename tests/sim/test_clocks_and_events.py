@@ -111,7 +111,7 @@ def test_closing_is_faster_than_opening():
                  "sampling.rate_hz": 5000.0, "sampling.period_sd_ms": 0.0})
     sim = Simulator(p, seed=3, source=SequenceSource([LookPoint(0, 0)]))
     sim.advance(20.0)
-    b = sim._blk
+    b = sim.blinks
     closing = (b["tc"] - b["t0"]) / (b["t1"] - b["t0"])
     np.testing.assert_allclose(closing, 0.4, atol=0.01)   # h-grid rounding of ~100 ms
     c = sim.pop_samples().to_columns()

@@ -83,7 +83,7 @@ def test_targeting_error_statistics():
     p = quiet(**{"saccade.stochastic": True, "sampling.rate_hz": 100.0})
     sim = Simulator(p, seed=5, source=SequenceSource(pts))
     sim.advance(len(pts) * 0.25)
-    seg = sim._seg
+    seg = sim.timeline
     sac = seg["kind"] == 1
     amps = amplitude_deg(seg["x0"][sac], seg["y0"][sac], seg["x1"][sac], seg["y1"][sac])
     # the start is the previous landing, so compare the landed displacement to the

@@ -1,0 +1,1 @@
+"""Measuring gaze recordings: summary statistics and a classifier two-sample test."""

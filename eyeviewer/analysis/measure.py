@@ -1,0 +1,211 @@
+"""Summary statistics of a labelled gaze recording, the same for real and synthetic data.
+
+A recording here is a :class:`Labelled`: sample times (s), gaze (deg, NaN where
+lost) and one integer label per sample (:data:`FIX`, :data:`SAC`, :data:`PSO`,
+:data:`BLINK`, :data:`OTHER`).  Events are runs of equal labels; the first and
+last run of a recording are dropped (they are cut by its ends).  Velocities are
+Savitzky-Golay derivatives (window 9 samples at 1 kHz, order 2), as usual for
+EyeLink data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+FIX, SAC, BLINK, PSO, OTHER = 0, 1, 2, 3, -1
+#: eyeviewer's label names to the codes above
+CODES = {"fixation": FIX, "saccade": SAC, "blink": BLINK, "pso": PSO}
+
+
+@dataclass
+class Labelled:
+    """Samples of one recording: times (s), gaze (deg, +y up), integer labels."""
+    t: NDArray[np.float64]
+    x: NDArray[np.float64]
+    y: NDArray[np.float64]
+    label: NDArray[np.int8]
+
+    @property
+    def rate_hz(self) -> float:
+        return float(1.0 / np.median(np.diff(self.t)))
+
+    @classmethod
+    def from_recording(cls, rec: object) -> "Labelled":
+        """From an eyeviewer :class:`~eyeviewer.sim.Recording` (tracked gaze, true labels)."""
+        c = rec.to_columns()  # type: ignore[attr-defined]
+        lab = np.array([CODES.get(s, OTHER) for s in np.unique(c["label"])])
+        names = list(np.unique(c["label"]))
+        codes = lab[np.searchsorted(names, c["label"])]
+        return cls(np.asarray(c["timestamp"], float), np.asarray(c["x_coordinate"], float),
+                   np.asarray(c["y_coordinate"], float), codes.astype(np.int8))
+
+
+def runs(label: NDArray[np.int8]) -> list[tuple[int, int, int]]:
+    """``(start, stop, label)`` of each run of equal labels, first and last dropped."""
+    if label.size == 0:
+        return []
+    cut = np.flatnonzero(np.diff(label)) + 1
+    st = np.r_[0, cut]
+    en = np.r_[cut, label.size]
+    return [(int(a), int(b), int(label[a])) for a, b in zip(st, en)][1:-1]
+
+
+def velocity(rec: Labelled, window: int = 9) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Savitzky-Golay velocity (deg/s) of x and y; NaN near lost samples."""
+    from scipy.signal import savgol_filter
+    dt = 1.0 / rec.rate_hz
+    out = []
+    for s in (rec.x, rec.y):
+        filled = np.where(np.isfinite(s), s, 0.0)
+        v = savgol_filter(filled, window, 2, deriv=1, delta=dt)
+        bad = np.convolve(~np.isfinite(s), np.ones(window), "same") > 0
+        v[bad] = np.nan
+        out.append(v)
+    return out[0], out[1]
+
+
+@dataclass
+class Saccade:
+    start: int
+    stop: int
+    amplitude: float
+    duration_s: float
+    peak_velocity: float
+    peak_time_frac: float
+    pso_after: int          # samples of a PSO run directly after (0: none)
+
+
+def saccades(rec: Labelled, speed: NDArray[np.float64] | None = None) -> list[Saccade]:
+    """Every complete saccade run (valid samples throughout) with its main-sequence figures."""
+    if speed is None:
+        vx, vy = velocity(rec)
+        speed = np.hypot(vx, vy)
+    rr = runs(rec.label)
+    out = []
+    for i, (a, b, k) in enumerate(rr):
+        if k != SAC or b - a < 2:
+            continue
+        xs, ys, sp = rec.x[a:b], rec.y[a:b], speed[a:b]
+        if not (np.isfinite(xs).all() and np.isfinite(sp).all()):
+            continue
+        amp = float(np.hypot(xs[-1] - xs[0], ys[-1] - ys[0]))
+        j = int(np.argmax(sp))
+        nxt = rr[i + 1] if i + 1 < len(rr) else None
+        pso = nxt[1] - nxt[0] if nxt is not None and nxt[2] == PSO and nxt[0] == b else 0
+        out.append(Saccade(a, b, amp, (b - a) / rec.rate_hz, float(sp[j]),
+                           j / max(b - a - 1, 1), pso))
+    return out
+
+
+def _slope(f: NDArray[np.float64], p: NDArray[np.float64], lo: float, hi: float) -> float:
+    m = (f >= lo) & (f <= hi) & (p > 0)
+    return float(np.polyfit(np.log10(f[m]), np.log10(p[m]), 1)[0])
+
+
+def fixation_psd(recs: list[Labelled], nperseg: int = 500
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Mean Welch PSD (deg^2/Hz) of x and y over fixation stretches of ``nperseg`` samples."""
+    from scipy.signal import welch
+    acc = None
+    n = 0
+    for rec in recs:
+        for a, b, k in runs(rec.label):
+            if k != FIX:
+                continue
+            for s in range(a, b - nperseg + 1, nperseg):
+                seg = slice(s, s + nperseg)
+                if not np.isfinite(rec.x[seg]).all():
+                    continue
+                for sig in (rec.x[seg], rec.y[seg]):
+                    f, p = welch(sig, fs=rec.rate_hz, nperseg=nperseg, detrend="linear")
+                    acc = p if acc is None else acc + p
+                    n += 1
+    if acc is None:
+        return np.zeros(0), np.zeros(0)
+    return f, acc / n
+
+
+def summary(recs: list[Labelled]) -> dict[str, float]:
+    """The statistics of lookAtPoint_EL's README table, over a set of recordings.
+
+    Keys: ``fix_dur_median_ms``, ``fix_dur_q25_ms``, ``fix_dur_q75_ms``,
+    ``sac_amp_median_deg``, ``sac_under_1deg``, ``sac_dur_median_ms``,
+    ``pso_per_saccade``, ``pso_dur_median_ms``, ``pso_sample_share``,
+    ``peak_time_frac`` (saccades over 3 deg), ``ms_gain``, ``ms_exponent``
+    (Vpeak = gain A^exponent over saccades 0.5-20 deg), ``rms_s2s_deg``,
+    ``std_deg`` (central 100 ms of fixations), ``disp_200ms_deg``,
+    ``psd_slope_2_20``, ``psd_slope_20_100``, ``blink_per_min``,
+    ``blink_dur_median_ms``, ``min_interval_ms``.
+    """
+    fd, sacs, psos, s2s, std, disp, bl = [], [], [], [], [], [], []
+    n_pso = n_total = 0
+    dur_s = 0.0
+    min_dt = np.inf
+    for rec in recs:
+        fs = rec.rate_hz
+        dur_s += float(rec.t[-1] - rec.t[0])
+        min_dt = min(min_dt, float(np.min(np.diff(rec.t))))
+        n_total += rec.t.size
+        n_pso += int(np.sum(rec.label == PSO))
+        sacs += saccades(rec)
+        lost = ~np.isfinite(rec.x)
+        for a, b, k in runs(rec.label):
+            if k == FIX:
+                fd.append((b - a) / fs * 1e3)
+                xs, ys = rec.x[a:b], rec.y[a:b]
+                d = np.hypot(np.diff(xs), np.diff(ys))
+                s2s.append(d[np.isfinite(d)] ** 2)
+                n100 = int(round(0.1 * fs))
+                if b - a >= n100:
+                    c0 = (a + b - n100) // 2
+                    cx, cy = rec.x[c0:c0 + n100], rec.y[c0:c0 + n100]
+                    if np.isfinite(cx).all():
+                        std.append(float(np.sqrt(np.var(cx) + np.var(cy))))
+                n200 = int(round(0.2 * fs))
+                for s in range(a, b - n200, n200):
+                    dd = np.hypot(rec.x[s + n200] - rec.x[s], rec.y[s + n200] - rec.y[s])
+                    if np.isfinite(dd):
+                        disp.append(float(dd))
+            elif k == PSO:
+                psos.append((b - a) / fs * 1e3)
+        # blinks: runs of lost data (tracker's view), whatever the label
+        cut = np.flatnonzero(np.diff(lost.astype(np.int8))) + 1
+        st = np.r_[0, cut]
+        en = np.r_[cut, lost.size]
+        bl += [(b - a) / fs * 1e3 for a, b in zip(st, en) if lost[a] and a > 0 and b < lost.size]
+    amps = np.array([s.amplitude for s in sacs])
+    big = [s.peak_time_frac for s in sacs if s.amplitude > 3]
+    ms = [(s.amplitude, s.peak_velocity) for s in sacs if 0.5 <= s.amplitude <= 20]
+    gain = expo = float("nan")
+    if len(ms) >= 3:
+        a_, v_ = np.log(np.array(ms)).T
+        expo, lg = np.polyfit(a_, v_, 1)
+        gain = float(np.exp(lg))
+    f, p = fixation_psd(recs)
+    all_s2s = np.concatenate(s2s) if s2s else np.zeros(0)
+    return {
+        "fix_dur_median_ms": float(np.median(fd)) if fd else float("nan"),
+        "fix_dur_q25_ms": float(np.percentile(fd, 25)) if fd else float("nan"),
+        "fix_dur_q75_ms": float(np.percentile(fd, 75)) if fd else float("nan"),
+        "sac_amp_median_deg": float(np.median(amps)) if amps.size else float("nan"),
+        "sac_under_1deg": float(np.mean(amps < 1)) if amps.size else float("nan"),
+        "sac_dur_median_ms": float(np.median([s.duration_s for s in sacs]) * 1e3) if sacs
+        else float("nan"),
+        "pso_per_saccade": float(np.mean([s.pso_after > 0 for s in sacs])) if sacs
+        else float("nan"),
+        "pso_dur_median_ms": float(np.median(psos)) if psos else float("nan"),
+        "pso_sample_share": n_pso / max(n_total, 1),
+        "peak_time_frac": float(np.median(big)) if big else float("nan"),
+        "ms_gain": gain, "ms_exponent": float(expo),
+        "rms_s2s_deg": float(np.sqrt(np.median(all_s2s))) if all_s2s.size else float("nan"),
+        "std_deg": float(np.median(std)) if std else float("nan"),
+        "disp_200ms_deg": float(np.median(disp)) if disp else float("nan"),
+        "psd_slope_2_20": _slope(f, p, 2, 20) if f.size else float("nan"),
+        "psd_slope_20_100": _slope(f, p, 20, 100) if f.size else float("nan"),
+        "blink_per_min": len(bl) / dur_s * 60 if dur_s else float("nan"),
+        "blink_dur_median_ms": float(np.median(bl)) if bl else float("nan"),
+        "min_interval_ms": min_dt * 1e3,
+    }
