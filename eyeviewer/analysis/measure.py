@@ -138,7 +138,9 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
     (Vpeak = gain A^exponent over saccades 0.5-20 deg), ``rms_s2s_deg``,
     ``std_deg`` (central 100 ms of fixations), ``disp_200ms_deg``,
     ``psd_slope_2_20``, ``psd_slope_20_100``, ``blink_per_min``,
-    ``blink_dur_median_ms``, ``min_interval_ms``.
+    ``blink_dur_median_ms`` (runs labelled blink), ``min_interval_ms``.
+    ``rms_s2s_deg`` is the median over fixations of each one's RMS; ``std_deg``
+    and ``disp_200ms_deg`` are medians over fixations and windows.
     """
     fd, sacs, psos, s2s, std, disp, bl = [], [], [], [], [], [], []
     n_pso = n_total = 0
@@ -151,13 +153,14 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         n_total += rec.t.size
         n_pso += int(np.sum(rec.label == PSO))
         sacs += saccades(rec)
-        lost = ~np.isfinite(rec.x)
         for a, b, k in runs(rec.label):
             if k == FIX:
                 fd.append((b - a) / fs * 1e3)
                 xs, ys = rec.x[a:b], rec.y[a:b]
                 d = np.hypot(np.diff(xs), np.diff(ys))
-                s2s.append(d[np.isfinite(d)] ** 2)
+                d = d[np.isfinite(d)]
+                if d.size:
+                    s2s.append(float(np.sqrt(np.mean(d ** 2))))
                 n100 = int(round(0.1 * fs))
                 if b - a >= n100:
                     c0 = (a + b - n100) // 2
@@ -171,11 +174,8 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
                         disp.append(float(dd))
             elif k == PSO:
                 psos.append((b - a) / fs * 1e3)
-        # blinks: runs of lost data (tracker's view), whatever the label
-        cut = np.flatnonzero(np.diff(lost.astype(np.int8))) + 1
-        st = np.r_[0, cut]
-        en = np.r_[cut, lost.size]
-        bl += [(b - a) / fs * 1e3 for a, b in zip(st, en) if lost[a] and a > 0 and b < lost.size]
+            elif k == BLINK:
+                bl.append((b - a) / fs * 1e3)
     amps = np.array([s.amplitude for s in sacs])
     big = [s.peak_time_frac for s in sacs if s.amplitude > 3]
     ms = [(s.amplitude, s.peak_velocity) for s in sacs if 0.5 <= s.amplitude <= 20]
@@ -185,7 +185,6 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         expo, lg = np.polyfit(a_, v_, 1)
         gain = float(np.exp(lg))
     f, p = fixation_psd(recs)
-    all_s2s = np.concatenate(s2s) if s2s else np.zeros(0)
     return {
         "fix_dur_median_ms": float(np.median(fd)) if fd else float("nan"),
         "fix_dur_q25_ms": float(np.percentile(fd, 25)) if fd else float("nan"),
@@ -200,7 +199,7 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         "pso_sample_share": n_pso / max(n_total, 1),
         "peak_time_frac": float(np.median(big)) if big else float("nan"),
         "ms_gain": gain, "ms_exponent": float(expo),
-        "rms_s2s_deg": float(np.sqrt(np.median(all_s2s))) if all_s2s.size else float("nan"),
+        "rms_s2s_deg": float(np.median(s2s)) if s2s else float("nan"),
         "std_deg": float(np.median(std)) if std else float("nan"),
         "disp_200ms_deg": float(np.median(disp)) if disp else float("nan"),
         "psd_slope_2_20": _slope(f, p, 2, 20) if f.size else float("nan"),

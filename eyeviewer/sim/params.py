@@ -107,6 +107,8 @@ class SaccadeParams(_Group):
                                   "skewed profile: time of peak velocity of large saccades")
     skew_scale_deg: float = _num(5.0, 0.1, 50.0, "deg",
                                  "skewed profile: amplitude scale over which the skew sets in")
+    peak_time_sd: float = _num(0.0, 0.0, 0.2, "x duration",
+                               "skewed profile: SD of the time of peak from saccade to saccade")
     profile_shape: float = _num(6.0, 3.0, 20.0, "",
                                 "skewed profile: a + b of the beta velocity (6 is the quintic's)")
     main_sequence: str = _choice("linear", ("linear", "saturating"),
@@ -223,6 +225,11 @@ class TrackerParams(_Group):
     rms_s2s_deg: float = _num(0.02, 0.0, 5.0, "deg",
                               "coloured noise: RMS sample-to-sample deviation (per axis)")
     std_deg: float = _num(0.02, 0.0, 5.0, "deg", "coloured noise: STD (per axis)")
+    level_sd: float = _num(0.0, 0.0, 2.0, "log units",
+                           "noise level varies slowly: the noise is scaled by exp(level_sd s(t)), "
+                           "s a unit Ornstein-Uhlenbeck process (trackers are noisier in some "
+                           "gaze directions and moments than others)")
+    level_tau_s: float = _num(2.0, 0.01, 100.0, "s", "relaxation time of the noise level")
     dropout_rate_per_min: float = _num(0.0, 0.0, 600.0, "1/min",
                                        "random data loss besides blinks: events per minute")
     dropout_median_ms: float = _num(20.0, 1.0, 5000.0, "ms",

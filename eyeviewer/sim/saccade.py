@@ -42,16 +42,18 @@ def peak_velocity_deg_s(amplitude_deg: ArrayLike, duration_s: ArrayLike) -> NDAr
 # --- human-like saccades (issue 10) ---------------------------------------------
 
 def skew_shape(amplitude_deg: float, peak_time_large: float, skew_scale_deg: float,
-               shape: float) -> tuple[float, float]:
+               shape: float, shift: float = 0.0) -> tuple[float, float]:
     """Beta parameters ``(a, b)`` of the skewed velocity profile of one saccade.
 
     The velocity is the Beta(a, b) density on [0, 1] (so the position is the
     regularised incomplete beta function), with ``a + b = shape`` and its mode,
     the time of peak velocity as a fraction of the duration, moving from 0.5
     for tiny saccades to ``peak_time_large`` as ``1 - exp(-A / skew_scale_deg)``.
-    Beta(3, 3) is the quintic's velocity ``30 u^2 (1 - u)^2``.
+    Beta(3, 3) is the quintic's velocity ``30 u^2 (1 - u)^2``.  ``shift`` moves
+    the time of peak of this saccade (kept inside [0.1, 0.9]).
     """
     m = 0.5 - (0.5 - peak_time_large) * (1.0 - np.exp(-amplitude_deg / skew_scale_deg))
+    m = min(max(m + shift, 0.1), 0.9)
     a = 1.0 + m * (shape - 2.0)
     return float(a), float(shape - a)
 

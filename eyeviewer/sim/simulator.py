@@ -51,7 +51,7 @@ __all__ = ["EyeState", "Simulator", "simulate", "OPEN", "FIX", "SAC", "BLINK", "
 #: child at its index, so the earlier ones stay what they were)
 STREAMS = ("timeline", "source", "blink", "jitter_x", "jitter_y", "pupil", "period", "tracker",
            "micro", "pso", "corrective", "drift_x", "drift_y", "tremor_x", "tremor_y",
-           "dropout", "tracker_colour")
+           "dropout", "tracker_colour", "profile", "tracker_level")
 
 
 @dataclass(frozen=True)
@@ -188,7 +188,11 @@ class Simulator:
         tsos, tsettle = _tremor_filter(p)
         self._tx = NoiseProcess(tsos, fs, self._rng["tremor_x"], tsettle)
         self._ty = NoiseProcess(tsos, fs, self._rng["tremor_y"], tsettle)
-        self._procs = (self._jx, self._jy, self._pupil, self._dx, self._dy, self._tx, self._ty)
+        tr = p.tracker
+        self._level = NoiseProcess(ou_sos(1.0 / tr.level_tau_s, tr.level_tau_s, fs), fs,
+                                   self._rng["tracker_level"], int(5 * tr.level_tau_s * fs))
+        self._procs = (self._jx, self._jy, self._pupil, self._dx, self._dy, self._tx, self._ty,
+                       self._level)
         self._periods = _Buffered(self._rng["period"])
         self._tracker = _Buffered(self._rng["tracker"])
         self._colour_zi: NDArray[np.float64] | None = None
@@ -403,10 +407,13 @@ class Simulator:
                     zi = self._colour_zi
                 self._colour_sos, self._colour_zi = sos, zi
             e, self._colour_zi = sosfilt(self._colour_sos, z, axis=0, zi=self._colour_zi)
+            if tr.level_sd > 0:
+                e = e * self._noise_level(t)[:, None]
             xt, yt = x + e[:, 0], y + e[:, 1]
         elif tr.enabled and tr.sigma_deg > 0:
-            xt = x + tr.sigma_deg * z[:, 0]
-            yt = y + tr.sigma_deg * z[:, 1]
+            sd = tr.sigma_deg * self._noise_level(t) if tr.level_sd > 0 else tr.sigma_deg
+            xt = x + sd * z[:, 0]
+            yt = y + sd * z[:, 1]
         else:
             xt, yt = x.copy(), y.copy()
         pt = pupil.copy()
@@ -426,6 +433,11 @@ class Simulator:
         yt[lost] = np.nan
         pt[lost] = np.nan
         return {"x": xt, "y": yt, "pupil_tracked": pt}
+
+    def _noise_level(self, t: NDArray[np.int64]) -> NDArray[np.float64]:
+        """Slow multiplicative noise level, median 1 (tracker.level_sd)."""
+        gi = NoiseProcess.grid_index(t, self._level.fs_hz)
+        return np.exp(self._params.tracker.level_sd * self._level.at_index(gi))
 
     def _sample_chunk(self, t_end: int, max_k: int) -> NDArray[np.int64]:
         """Up to ``max_k`` sample times in [next sample, t_end], consuming their draws.

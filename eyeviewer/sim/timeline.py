@@ -292,7 +292,9 @@ class Timeline:
         pa = pb = 0.0
         factor = PEAK_VELOCITY_FACTOR
         if s.profile == "skewed":
-            pa, pb = skew_shape(amp, s.peak_time_large, s.skew_scale_deg, s.profile_shape)
+            pa, pb = skew_shape(amp, s.peak_time_large, s.skew_scale_deg, s.profile_shape,
+                                s.peak_time_sd * self._rng["profile"].standard_normal()
+                                if s.peak_time_sd > 0 else 0.0)
             factor = beta_peak_factor(pa, pb)
         if s.main_sequence == "saturating":
             dt_s = saturating_duration_s(amp, s.vmax_deg_s, s.c_deg, factor) + noise_ms * 1e-3
