@@ -282,6 +282,9 @@ class DriftParams(_Group):
     diffusion_deg2_s: float = _num(0.02, 0.0, 5.0, "deg^2/s",
                                    "diffusion constant D per axis (MSD = 2 D t per axis at short t)")
     tau_s: float = _num(1.0, 0.01, 100.0, "s", "relaxation time of the walk")
+    corner_hz: float | None = _num(None, 0.5, 500.0, "Hz",
+                                   "first-order low-pass on the walk (smoother drift, steeper "
+                                   "spectrum above it); default none", optional=True)
 
 
 @dataclass(frozen=True)

@@ -106,7 +106,11 @@ def _pupil_filter(p: Params) -> tuple[NDArray[np.float64] | None, int]:
 def _drift_filter(p: Params) -> tuple[NDArray[np.float64], int]:
     d = p.drift
     fs = p.clock.noise_rate_hz
-    return ou_sos(d.diffusion_deg2_s, d.tau_s, fs), int(math.ceil(5.0 * d.tau_s * fs))
+    sos = ou_sos(d.diffusion_deg2_s, d.tau_s, fs)
+    if d.corner_hz is not None:
+        from scipy.signal import butter
+        sos = np.vstack([sos, butter(1, min(d.corner_hz, 0.45 * fs), fs=fs, output="sos")])
+    return sos, int(math.ceil(5.0 * d.tau_s * fs))
 
 
 def _tremor_filter(p: Params) -> tuple[NDArray[np.float64], int]:
