@@ -420,7 +420,7 @@ class Params:
         # Sampling periods are N(1000/F, sd) ms clipped at 1 ns: allow at most 5 % of
         # the normal below zero (sd <= nominal / 1.645), or the clip biases the rate.
         nominal_ms = 1000.0 / self.sampling.rate_hz
-        if self.sampling.period_sd_ms > nominal_ms / 1.645:
+        if self.sampling.clock == "chapter" and self.sampling.period_sd_ms > nominal_ms / 1.645:
             raise ParamError(
                 f"sampling.period_sd_ms = {self.sampling.period_sd_ms:g} is too large for "
                 f"sampling.rate_hz = {self.sampling.rate_hz:g}; allowed: up to "
