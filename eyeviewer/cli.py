@@ -116,12 +116,15 @@ def model_from_args(args: argparse.Namespace, default_source: str = "random",
         except ParamError as e:        # a cross-field check (e.g. with the preset)
             raise CLIError(f"{flag} {value:g}: {e}") from None
     try:
-        source = make_source(args.source or default_source)
+        spec = args.source or default_source
+        if args.source is None and spec == "random" and params.freeview.enabled:
+            spec = "freeview"        # the preset asks for free viewing by default
+        source = make_source(spec, params)
     except SourceError as e:
         raise CLIError(str(e)) from None
     if headless and source.interactive:
         raise CLIError("--source interactive needs the viewer; allowed here: calibration, "
-                       "reading, random, script:FILE, recorded:FILE")
+                       "reading, random, freeview, script:FILE, recorded:FILE")
     return params, source
 
 

@@ -149,6 +149,10 @@ def asc_lines(rec: Recording, screen: Screen = DEFAULT_SCREEN) -> list[str]:
     after: dict[int, list[str]] = {}
     xc, yc = c["x_clean"], c["y_clean"]
     for onset, dur, kind in rec.events:
+        if kind not in _START:
+            # EyeLink's parser has no PSO event: its samples lie between ESACC and
+            # SFIX, as in a real ASC file; the BIDS and CSV exports label them.
+            continue
         a_ns, b_ns = int(round(onset * NS)), int(round((onset + dur) * NS))
         i = int(np.searchsorted(t_ns, a_ns, side="left"))
         j = int(np.searchsorted(t_ns, b_ns, side="left")) - 1   # samples in [onset, end)

@@ -106,6 +106,11 @@ def _parse_value(dotted: str, text: str) -> Any:
         if low not in ("true", "false", "on", "off", "1", "0"):
             raise StimuliError(f"--conditions {dotted}={text}: use true or false")
         return low in ("true", "on", "1")
+    if "choices" in info:
+        if text not in info["choices"]:
+            raise StimuliError(f"--conditions {dotted}={text}: allowed: "
+                               + ", ".join(info["choices"]))
+        return text
     try:
         return float(text)
     except ValueError:
