@@ -12,6 +12,8 @@ rate, and the gain is normalised so that ``|H(e^{j 2 pi f0 / fs})| = 1`` exactly
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.signal as ss
 from numpy.typing import NDArray
@@ -77,6 +79,7 @@ class NoiseProcess:
     """
 
     _TRIM_AT = 1 << 19   # trim when this many values are held (keeps copies small)
+    _BLOCK = 1 << 13     # fewest values generated at a time
 
     def __init__(self, sos: NDArray[np.float64] | None, fs_hz: float,
                  rng: np.random.Generator, settle: int = 100_000) -> None:
@@ -111,6 +114,9 @@ class NoiseProcess:
         k = n - self.n
         if k <= 0:
             return
+        # generate ahead in blocks: the values do not depend on the block sizes, and
+        # the timeline's one-value look-ups (drift at an event) stay cheap
+        k = max(k, self._BLOCK)
         need = self._len + k
         if need > self._y.size:
             cap = max(need, 2 * self._y.size)
@@ -167,6 +173,15 @@ class NoiseProcess:
             raise RuntimeError("noise requested before the retained window")
         return self._y[i]
 
+    def at_one(self, t_ns: int) -> float:
+        """The value at one time (int ns), for look-ups by the timeline."""
+        rate = int(round(self.fs_hz))
+        i = (t_ns * rate) // 1_000_000_000 if rate == self.fs_hz else int(t_ns * self.fs_hz * 1e-9)
+        self._ensure(i + 1)
+        if i < self._base:
+            raise RuntimeError("noise requested before the retained window")
+        return float(self._y[i - self._base])
+
     def at_ns(self, t_ns: NDArray[np.int64]) -> NDArray[np.float64]:
         """Values at times ``t_ns`` (int64 nanoseconds, non-decreasing), held between grid points."""
         return self.at_index(self.grid_index(t_ns, self.fs_hz))
@@ -207,10 +222,15 @@ def coloured_alpha(ratio: float) -> float:
 
 def coloured_filter(rms_s2s: float, std: float) -> tuple[NDArray[np.float64], int]:
     """SOS (output STD ``std``) of the tracker noise and its settling length (samples)."""
-    alpha = coloured_alpha(rms_s2s / std) if std > 0 else 0.0
+    alpha = _alpha_cached(round(rms_s2s / std, 12)) if std > 0 else 0.0
     sos = _coloured_sos(alpha)
     sos[0, :3] *= std
     return sos, int(np.ceil(5.0 / (2.0 * np.pi * COLOURED_BAND[0])))
+
+
+@functools.lru_cache(maxsize=64)
+def _alpha_cached(ratio: float) -> float:
+    return coloured_alpha(ratio)
 
 
 def ou_sos(diffusion: float, tau_s: float, fs_hz: float) -> NDArray[np.float64]:

@@ -214,8 +214,7 @@ class Simulator:
         """The drift process at ``t_ns`` (0 when drift is off)."""
         if not self._params.drift.enabled:
             return 0.0, 0.0
-        gi = NoiseProcess.grid_index(np.array([t_ns], dtype=np.int64), self._dx.fs_hz)
-        return float(self._dx.at_index(gi)[0]), float(self._dy.at_index(gi)[0])
+        return self._dx.at_one(t_ns), self._dy.at_one(t_ns)
 
     @property
     def timeline(self) -> Segments:
