@@ -40,12 +40,48 @@ TOGGLES: tuple[tuple[str, str], ...] = (
     ("eyelid-gaze coupling", "lid.gaze_coupling"),
 )
 
+#: the human-like components (issue 10), one collapsed header each:
+#: (header, toggles, choices (label, dotted), sliders as in SLIDERS)
+HUMAN_GROUPS: tuple[tuple[str, tuple[tuple[str, str], ...], tuple[tuple[str, str], ...],
+                          tuple[tuple[str, str, str, bool], ...]], ...] = (
+    ("Saccade profile", (), (("profile", "saccade.profile"),
+                             ("main sequence", "saccade.main_sequence")),
+     (("peak time, large", "saccade.peak_time_large", "%.2f", False),
+      ("skew scale (deg)", "saccade.skew_scale_deg", "%.1f", True),
+      ("Vmax (deg/s)", "saccade.vmax_deg_s", "%.0f", False),
+      ("c (deg)", "saccade.c_deg", "%.1f", True))),
+    ("Post-saccadic oscillation", (("PSO", "pso.enabled"),), (),
+     (("overshoot (deg)", "pso.overshoot_deg", "%.3f", True),
+      ("frequency (Hz)", "pso.freq_hz", "%.1f", False),
+      ("damping", "pso.damping", "%.2f", False),
+      ("duration (ms)", "pso.duration_ms", "%.0f", False))),
+    ("Drift, tremor, microsaccades", (("drift", "drift.enabled"), ("tremor", "tremor.enabled"),
+                                      ("microsaccades", "microsaccade.enabled")), (),
+     (("drift D (deg^2/s)", "drift.diffusion_deg2_s", "%.4f", True),
+      ("tremor RMS (deg)", "tremor.rms_deg", "%.4f", True),
+      ("microsacc. rate (1/s)", "microsaccade.rate_hz", "%.2f", True),
+      ("microsacc. median (deg)", "microsaccade.amplitude_median_deg", "%.2f", True))),
+    ("Corrective saccades", (("undershoot + correction", "corrective.enabled"),), (),
+     (("primary gain", "corrective.gain_mean", "%.2f", False),
+      ("latency (ms)", "corrective.latency_mean_ms", "%.0f", True))),
+    ("Fixations and free viewing", (("free viewing", "freeview.enabled"),),
+     (("duration law", "fixation.family"),),
+     (("free-view median (deg)", "freeview.amplitude_median_deg", "%.1f", True),)),
+    ("Tracker", (), (("noise", "tracker.noise"), ("clock", "sampling.clock")),
+     (("noise RMS-S2S (deg)", "tracker.rms_s2s_deg", "%.3f", True),
+      ("noise STD (deg)", "tracker.std_deg", "%.3f", True),
+      ("noise level spread", "tracker.level_sd", "%.2f", False),
+      ("data loss (1/min)", "tracker.dropout_rate_per_min", "%.1f", False))),
+)
+
 CONTROLS_W = 360
 PLOTS_H = 250
 _COLORS = {
     "target": imgui.ImVec4(0.95, 0.35, 0.3, 1.0),       # the look point
     "clean eye": imgui.ImVec4(0.35, 0.75, 1.0, 1.0),
     "tracked": imgui.ImVec4(0.7, 0.7, 0.7, 0.6),
+    "PSO": imgui.ImVec4(1.0, 0.75, 0.2, 1.0),
+    "microsaccade": imgui.ImVec4(0.55, 1.0, 0.45, 1.0),
 }
 # (no background: the window is cleared to its colour; see window.BACKGROUND)
 _FIXED = (imgui.WindowFlags_.no_background
@@ -116,6 +152,34 @@ def toggle(app: AppState, label: str, dotted: str) -> None:
         st.apply_param(app, dotted, bool(v))
 
 
+def choice(app: AppState, label: str, dotted: str) -> None:
+    """A combo box over a parameter's allowed values."""
+    group, name = dotted.split(".")
+    options = list(field_info(dotted)["choices"])
+    cur = options.index(getattr(getattr(app.edited[0].params, group), name))
+    changed, idx = imgui.combo(label, cur, options)
+    _record(app, dotted)
+    if changed:
+        st.apply_param(app, dotted, options[idx])
+
+
+def human_panel(app: AppState) -> None:
+    """The human-like components, each group under its own (collapsed) header."""
+    for header, toggles, choices, sliders in HUMAN_GROUPS:
+        opened = imgui.collapsing_header(header)
+        _record(app, "header:" + header)
+        if not opened:
+            continue
+        for label, dotted in toggles:
+            toggle(app, label, dotted)
+        imgui.push_item_width(-150)
+        for label, dotted in choices:
+            choice(app, label, dotted)
+        for spec in sliders:
+            slider(app, *spec)
+        imgui.pop_item_width()
+
+
 # ----------------------------------------------------------------- panels
 def model_panel(app: AppState) -> None:
     if imgui.collapsing_header("Model", imgui.TreeNodeFlags_.default_open):
@@ -128,6 +192,7 @@ def model_panel(app: AppState) -> None:
             if i % 2:
                 imgui.same_line(170)
             toggle(app, label, dotted)
+    human_panel(app)
 
 
 def source_panel(app: AppState) -> None:
@@ -232,6 +297,15 @@ def _time_plot(title: str, w: dict, key: str, window_s: float, height: float,
                            ("target", f"{key}_target")):
             implot.plot_line(label, t, np.ascontiguousarray(w[col]),
                              implot.Spec(line_color=_COLORS[label], line_weight=1.5))
+        # PSOs and microsaccades marked on the clean trace (drawn only when present)
+        for label, code in (("PSO", st.EV_PSO), ("microsaccade", st.EV_MICRO)):
+            m = w["event"] == code
+            if m.any():
+                implot.plot_scatter(label, np.ascontiguousarray(t[m]),
+                                    np.ascontiguousarray(w[f"{key}_clean"][m]),
+                                    implot.Spec(marker_fill_color=_COLORS[label],
+                                                marker_line_color=_COLORS[label],
+                                                marker_size=2.0))
         implot.end_plot()
 
 
@@ -271,9 +345,20 @@ def plots_window(app: AppState, rect: tuple[int, int, int, int]) -> None:
     side = app.plotted
     psd = side.psd
     slope = "-" if psd is None or psd.slope is None else f"{psd.slope:+.2f}"
+    if psd is not None and psd.slope_se is not None:
+        slope += f" +- {1.96 * psd.slope_se:.2f}"
     title = f"side {side.name}: " if app.compare and not (app.blind and not app.revealed) else ""
-    imgui.text(f"{title}last {app.plot_window_s:g} s;  jitter PSD slope {slope} "
-               f"(target {-side.params.jitter.alpha:+.2f})")
+    text = f"{title}last {app.plot_window_s:g} s;  "
+    if side.params.jitter.enabled:
+        text += f"jitter PSD slope {slope} (target {-side.params.jitter.alpha:+.2f})"
+    p = side.params
+    if p.drift.enabled or p.microsaccade.enabled:
+        d, rate = st.fixational_stats(side.sim, app.psd_window_s)
+        if d is not None:
+            text += f"  drift D {d:.3f} deg^2/s (set {p.drift.diffusion_deg2_s:.3f})"
+        if rate is not None:
+            text += f"  microsaccades {rate:.2f}/s"
+    imgui.text(text)
     avail = imgui.get_content_region_avail()
     h = avail.y
     # about one point per pixel column: more only costs (software) rasterisation

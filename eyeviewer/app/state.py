@@ -29,7 +29,7 @@ from ..sim.sources import SourceError, make_source
 NS = 1_000_000_000
 
 #: Sources the switcher offers; "script" needs a file path.
-SOURCES = ("interactive", "calibration", "reading", "random", "script")
+SOURCES = ("interactive", "calibration", "reading", "random", "freeview", "script")
 
 
 # --------------------------------------------------------------------- clocks
@@ -69,7 +69,21 @@ class FixedClock:
 
 
 # -------------------------------------------------------------------- history
-HISTORY_KEYS = ("t_ns", "x_target", "y_target", "x_clean", "y_clean", "x", "y")
+HISTORY_KEYS = ("t_ns", "x_target", "y_target", "x_clean", "y_clean", "x", "y", "event")
+#: the history's ``event`` column: what each sample shows (the plots mark them)
+EV_FIX, EV_SAC, EV_MICRO, EV_PSO, EV_BLINK = 0, 1, 2, 3, 4
+
+
+def sample_events(sim: Simulator, block: object) -> NDArray[np.float64]:
+    """Per sample of ``block``: fixation, saccade, microsaccade, PSO or blink (EV_*)."""
+    t = block["t_ns"]  # type: ignore[index]
+    lab = block["label"]  # type: ignore[index]
+    seg = sim.timeline
+    i = np.clip(np.searchsorted(seg["t0"], t, side="right") - 1, 0, max(seg.n - 1, 0))
+    ev = np.where(lab == 3, EV_PSO, np.where(lab == 2, EV_BLINK, np.where(lab == 1, EV_SAC, EV_FIX)))
+    if seg.n:
+        ev = np.where((lab == 1) & (seg["sub"][i] == 2), EV_MICRO, ev)
+    return ev.astype(np.float64)
 
 
 class History:
@@ -129,6 +143,7 @@ class Psd:
     intercept: float = 0.0         # log10 P at log10 f = 0 of the fitted line
     f_plot: NDArray[np.float64] | None = None   # log-binned for drawing (<= 120 points)
     p_plot: NDArray[np.float64] | None = None
+    slope_se: float | None = None  # standard error of the slope (log-bin regression)
 
 
 def log_bins(f: NDArray, p: NDArray, n: int = 120) -> tuple[NDArray, NDArray]:
@@ -144,20 +159,26 @@ def log_bins(f: NDArray, p: NDArray, n: int = 120) -> tuple[NDArray, NDArray]:
 
 def jitter_probe_params(p: Params) -> Params:
     """Parameters of the jitter probe: the same jitter, nothing else, sampled
-    uniformly on the noise grid (no blinks, no tracker noise, no period jitter)."""
+    uniformly on the noise grid (no blinks, tracker noise, period jitter, nor any
+    of the human-like fixational movements)."""
     return p.replace(**{"blink.enabled": False, "tracker.enabled": False,
                         "sampling.rate_hz": p.clock.noise_rate_hz,
-                        "sampling.period_sd_ms": 0.0, "pupil.unrest": False})
+                        "sampling.period_sd_ms": 0.0, "pupil.unrest": False,
+                        "sampling.clock": "chapter", "drift.enabled": False,
+                        "tremor.enabled": False, "microsaccade.enabled": False,
+                        "pso.enabled": False, "corrective.enabled": False})
 
 
 def fit_band_hz(p: Params, fs_hz: float, df_hz: float) -> tuple[float, float] | None:
-    """The band over which the PSD slope is fitted: inside the filter's tilt band,
-    above the Welch resolution, below 0.4 fs; None if narrower than a factor 3."""
+    """The band over which the PSD slope is fitted: where the 4-pole tilt filter's
+    slope is -alpha by design (a factor 3 inside its band edges: nearer, the
+    shelves roll off), above the Welch resolution, below 0.4 fs; None if
+    narrower than a factor 3."""
     from ..sim.params import jitter_band_hz
     j = p.jitter
     lo, hi = jitter_band_hz(j.f0_hz, p.clock.noise_rate_hz, j.f_lo_hz, j.f_hi_hz)
-    lo = max(lo * 1.5, 3 * df_hz)
-    hi = min(hi / 1.5, 0.4 * fs_hz)
+    lo = max(lo * 3.0, 3 * df_hz)
+    hi = min(hi / 3.0, 0.4 * fs_hz)
     return (lo, hi) if hi > 3 * lo else None
 
 
@@ -172,7 +193,7 @@ def compute_psd(x: NDArray, y: NDArray, fs_hz: float, p: Params,
     pp = 0.5 * (px + py)
     f, pp = f[1:], pp[1:]
     band = fit_band_hz(p, fs_hz, fs_hz / nperseg)
-    slope, icpt = None, 0.0
+    slope, icpt, se = None, 0.0, None
     if band is not None:
         m = (f >= band[0]) & (f <= band[1]) & (pp > 0)
         if m.sum() >= 4:
@@ -182,10 +203,45 @@ def compute_psd(x: NDArray, y: NDArray, fs_hz: float, p: Params,
             idx = np.digitize(lf, edges)
             bx = np.array([lf[idx == i].mean() for i in np.unique(idx)])
             by = np.array([lp[idx == i].mean() for i in np.unique(idx)])
-            if bx.size >= 3:
-                slope, icpt = (float(v) for v in np.polyfit(bx, by, 1))
+            if bx.size >= 4:
+                coef, cov = np.polyfit(bx, by, 1, cov=True)
+                slope, icpt = float(coef[0]), float(coef[1])
+                se = float(np.sqrt(cov[0, 0]))
     fb, pb = log_bins(f, pp)
-    return Psd(f, pp, slope, band, icpt, fb, pb)
+    return Psd(f, pp, slope, band, icpt, fb, pb, se)
+
+
+def fixational_stats(sim: Simulator, window_s: float) -> tuple[float | None, float | None]:
+    """Drift diffusion constant (deg^2/s, per axis) and microsaccade rate (1/s) of
+    the last ``window_s`` of the planned timeline: the statistics that describe
+    the drift-and-microsaccade model (its spectrum is not a single power law).
+
+    D is from the mean squared displacement over 50 ms within fixations,
+    ``<dx^2> = 2 D t``; the rate counts microsaccades per second of fixation.
+    """
+    seg = sim.timeline
+    t_end = int(round(sim.time_s * NS))
+    t_start = t_end - int(window_s * NS)
+    sel = (seg["t1"] > t_start) & (seg["t0"] < t_end)
+    fix = sel & (seg["kind"] == 0)
+    fix_s = float(np.sum(np.minimum(seg["t1"][fix], t_end) - np.maximum(seg["t0"][fix], t_start))) / NS
+    micro = int(np.sum(sel & (seg["kind"] == 1) & (seg["sub"] == 2)))
+    rate = micro / fix_s if fix_s > 0 and sim.params.microsaccade.enabled else None
+    d = None
+    if sim.params.drift.enabled:
+        lag = int(0.05 * NS)
+        ts = np.arange(t_start, t_end - lag, lag, dtype=np.int64)
+        ts = ts[ts >= 0]
+        if ts.size > 4:
+            gi = ts // int(NS / sim._dx.fs_hz)
+            gl = (ts + lag) // int(NS / sim._dx.fs_hz)
+            try:
+                dx = sim._dx.at_index(gl) - sim._dx.at_index(gi)
+                dy = sim._dy.at_index(gl) - sim._dy.at_index(gi)
+                d = float(np.mean(np.r_[dx, dy] ** 2) / (2 * 0.05))
+            except RuntimeError:      # outside the retained window
+                d = None
+    return d, rate
 
 
 # ----------------------------------------------------------------------- sides
@@ -237,7 +293,10 @@ class Side:
 
     def advance_to_ns(self, t_ns: int) -> None:
         self.state = self.sim.advance_to_ns(t_ns)
-        self.history.append(self.sim.pop_samples())
+        block = self.sim.pop_samples()
+        cols = dict(block.cols)
+        cols["event"] = sample_events(self.sim, block)
+        self.history.append(cols)
 
     def sync_probe(self) -> None:
         """Bring the jitter probe to the simulator's time.  It is advanced lazily
@@ -265,13 +324,14 @@ class Side:
         return x, y
 
 
-def source_from_spec(spec: str, script_path: str = "") -> LookPointSource:
+def source_from_spec(spec: str, script_path: str = "",
+                     params: Params | None = None) -> LookPointSource:
     """A fresh source for the switcher's choice (SourceError if it cannot be built)."""
     if spec == "script":
         if not script_path.strip():
             raise SourceError("choose a script file (CSV x_deg,y_deg[,duration_s]) first")
         return make_source("script:" + script_path.strip())
-    return make_source(spec)
+    return make_source(spec, params)
 
 
 def source_spec(source: LookPointSource) -> str:
@@ -453,7 +513,7 @@ def set_source(app: AppState, spec: str, script_path: str | None = None) -> bool
     if script_path is not None:
         app.script_path = script_path
     try:
-        sources = [source_from_spec(spec, app.script_path) for _ in app.sides]
+        sources = [source_from_spec(spec, app.script_path, s.params) for s in app.sides]
     except SourceError as e:
         app.message = str(e)
         return False
@@ -475,8 +535,8 @@ def set_compare(app: AppState, on: bool) -> None:
     if on:
         pa = a.params.replace(**{"jitter.enabled": True})
         a.set_params(pa)
-        src = source_from_spec(app.source, app.script_path) if app.source != "interactive" \
-            else InteractiveSource()
+        src = (source_from_spec(app.source, app.script_path, pa) if app.source != "interactive"
+               else InteractiveSource())
         app.sides = [a, Side.create("B", pa.replace(**{"jitter.enabled": False}), app.seed, src)]
     else:
         app.sides = [a]

@@ -268,6 +268,9 @@ class Simulator:
             sos = _tremor_filter(params)[0]
             self._tx.set_filter(sos)
             self._ty.set_filter(sos)
+        if params.sampling.clock == "grid" and params.sampling != old.sampling:
+            # the grid is k / F from t = 0: continue at the first grid point not yet passed
+            self._next_k = int(math.ceil(self._next_sample_ns * params.sampling.rate_hz / NS))
         if (params.tracker.noise, params.tracker.rms_s2s_deg, params.tracker.std_deg) != (
                 old.tracker.noise, old.tracker.rms_s2s_deg, old.tracker.std_deg):
             self._colour_sos = None     # re-made (and its state kept) at the next sample

@@ -214,3 +214,18 @@ def test_eyes_at_reduced_resolution_still_map_the_look_point(viewer):
     click(gui, app, r[0] + r[2] * 0.75, r[1] + r[3] * 0.5)
     assert app.pointer_target[0] > 3
     assert win.look_point_pixel(gui, app)[0] == pytest.approx(r[0] + r[2] * 0.75, abs=1.0)
+
+
+def test_human_components_are_grouped_collapsed_and_switch_live(viewer):
+    """The PSO header is collapsed at first (its toggle is not drawn); opened, its
+    toggle switches PSOs on in the running simulator, and a combo sets the profile."""
+    gui, app = viewer()
+    frames(gui, app, 3)
+    assert "pso.enabled" not in app.ui_rects
+    click(gui, app, *centre(app.ui_rects["header:Post-saccadic oscillation"]))
+    frames(gui, app, 2)
+    click(gui, app, *centre(app.ui_rects["pso.enabled"]))
+    assert app.sides[0].sim.params.pso.enabled is True
+    st.apply_param(app, "saccade.profile", "skewed")
+    frames(gui, app, 2)
+    assert app.sides[0].sim.params.saccade.profile == "skewed"
