@@ -1,0 +1,495 @@
+"""Estimating the model's parameters from labelled recordings.
+
+Each estimator measures one component from the events it concerns, the same
+way :mod:`eyeviewer.analysis.measure` measures them, and is bootstrapped over
+those events for a standard error.  Parameters a recording cannot determine
+(too few events, or not separable from others with these data) keep the base
+preset's value and are listed as such.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from ..analysis.measure import BLINK, FIX, PSO, SAC, Labelled, runs, saccades
+from ..sim.params import COLOURED_RATIO, Params, field_info
+
+#: saccades below this amplitude (deg) are microsaccades or corrective saccades
+SMALL_DEG = 1.5
+#: a small saccade within this time (s) after a large one, in its direction, corrects it
+CORRECTIVE_WINDOW_S = 0.5
+MIN_SACCADES = 20
+
+
+@dataclass
+class Estimate:
+    """One fitted parameter: value, bootstrap SE, events used, and how it was got."""
+    value: Any
+    se: float | None
+    n: int
+    how: str
+
+    def interval(self) -> tuple[float, float] | None:
+        if self.se is None or not isinstance(self.value, (int, float)):
+            return None
+        return (self.value - 1.96 * self.se, self.value + 1.96 * self.se)
+
+
+@dataclass
+class Estimates:
+    values: dict[str, Estimate] = field(default_factory=dict)
+    kept: dict[str, str] = field(default_factory=dict)     # dotted -> why kept at the base
+
+    def set(self, dotted: str, value: Any, se: float | None, n: int, how: str) -> None:
+        info = field_info(dotted)
+        if "range" in info and isinstance(value, float):
+            lo, hi = info["range"]
+            if not math.isfinite(value):
+                self.kept[dotted] = f"estimate not finite ({how})"
+                return
+            if not lo <= value <= hi:
+                value = min(max(value, lo), hi)
+                how += f"; clamped to the allowed {lo:g} to {hi:g}"
+        self.values[dotted] = Estimate(value, se, n, how)
+
+    def keep(self, dotted: str, why: str) -> None:
+        self.kept[dotted] = why
+
+
+def _boot(items: list[Any] | np.ndarray, fn: Callable[[Any], float], rng: np.random.Generator,
+          n_boot: int = 100) -> tuple[float, float]:
+    """``fn(items)`` and its bootstrap SE over resampled items."""
+    arr = np.asarray(items, dtype=object) if not isinstance(items, np.ndarray) else items
+    est = float(fn(arr))
+    if len(arr) < 3:
+        return est, float("nan")
+    reps = [float(fn(arr[rng.integers(0, len(arr), len(arr))])) for _ in range(n_boot)]
+    reps = [r for r in reps if math.isfinite(r)]
+    return est, float(np.std(reps)) if len(reps) > 2 else float("nan")
+
+
+@dataclass
+class _Sac:
+    rec: int
+    start: int
+    stop: int
+    t0: float
+    t1: float
+    amp: float
+    dx: float
+    dy: float
+    dur_ms: float
+    vpk: float
+    tpk: float
+    pso_len: int
+    overshoot: float
+    kind: str = "primary"        # primary, corrective, micro
+
+
+def _collect(recs: list[Labelled]) -> list[_Sac]:
+    out = []
+    for k, rec in enumerate(recs):
+        fs = rec.rate_hz
+        for s in saccades(rec):
+            a, b = s.start, s.stop
+            dx, dy = rec.x[b - 1] - rec.x[a], rec.y[b - 1] - rec.y[a]
+            ov = float("nan")
+            if s.pso_after:
+                e = min(b + s.pso_after, rec.t.size) - 1
+                u = (dx, dy) / np.hypot(dx, dy) if s.amplitude > 0 else (1.0, 0.0)
+                ov = float((rec.x[b - 1] - rec.x[e]) * u[0] + (rec.y[b - 1] - rec.y[e]) * u[1])
+            out.append(_Sac(k, a, b, float(rec.t[a]), float(rec.t[b - 1]) + 1 / fs, s.amplitude,
+                            float(dx), float(dy), s.duration_s * 1e3, s.peak_velocity,
+                            s.peak_time_frac, s.pso_after, ov))
+    # classify: small ones shortly after a large one, in its direction, are corrective
+    for i, s in enumerate(out):
+        if s.amp >= SMALL_DEG:
+            continue
+        s.kind = "micro"
+        j = i - 1
+        if j >= 0 and out[j].rec == s.rec and out[j].amp >= SMALL_DEG and \
+                s.t0 - out[j].t1 < CORRECTIVE_WINDOW_S:
+            p = out[j]
+            cos = (s.dx * p.dx + s.dy * p.dy) / max(s.amp * p.amp, 1e-12)
+            if cos > 0.5:
+                s.kind = "corrective"
+    return out
+
+
+def _lognormal_moments(x: np.ndarray) -> tuple[float, float]:
+    return float(np.mean(x)), float(np.std(x))
+
+
+def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params, Estimates]:
+    """Fit ``base``'s parameters to labelled recordings; return the params and the estimates."""
+    rng = np.random.default_rng(seed)
+    est = Estimates()
+    total_s = float(sum(r.t[-1] - r.t[0] for r in recs))
+    # ----- sampling clock
+    dts = np.concatenate([np.diff(r.t) for r in recs])
+    period = float(np.median(dts))
+    est.set("sampling.rate_hz", float(round(1.0 / period, 6)), None, dts.size,
+            "1 / median sample interval")
+    jit = float(np.std(dts - period))
+    if jit < 0.05 * period:
+        est.set("sampling.clock", "grid", None, dts.size,
+                f"intervals steady (SD {jit * 1e3:.3g} ms): a jittered grid")
+        est.set("sampling.jitter_ms", min(jit / math.sqrt(2) * 1e3, 0.25 * period * 1e3),
+                None, dts.size, "SD of the intervals / sqrt 2")
+    else:
+        est.set("sampling.clock", "chapter", None, dts.size, "irregular intervals")
+        est.set("sampling.period_sd_ms", jit * 1e3, None, dts.size, "SD of the intervals")
+    sacs = _collect(recs)
+    prim = [s for s in sacs if s.kind == "primary"]
+    micro = [s for s in sacs if s.kind == "micro"]
+    corr = [s for s in sacs if s.kind == "corrective"]
+    # ----- main sequence and profile
+    if len(sacs) >= MIN_SACCADES:
+        ms = np.array([(s.amp, s.dur_ms) for s in sacs if 0.3 <= s.amp <= 40])
+
+        def slope(a: np.ndarray) -> float:
+            a = np.stack(a) if a.dtype == object else a
+            return float(np.polyfit(a[:, 0], a[:, 1], 1)[0])
+
+        def icpt(a: np.ndarray) -> float:
+            a = np.stack(a) if a.dtype == object else a
+            return float(np.polyfit(a[:, 0], a[:, 1], 1)[1])
+        rows = np.empty(len(ms), dtype=object)
+        rows[:] = list(ms)
+        v, se = _boot(rows, slope, rng)
+        est.set("saccade.d_ms_per_deg", v, se, len(ms), "least squares duration on amplitude")
+        v, se = _boot(rows, icpt, rng)
+        est.set("saccade.d0_ms", v, se, len(ms), "least squares duration on amplitude")
+        est.set("saccade.main_sequence", "linear", None, len(ms), "duration law")
+        big = np.array([s.tpk for s in sacs if s.amp > 3])
+        if big.size >= 10:
+            v, se = _boot(big, lambda a: float(np.median(a.astype(float))), rng)
+            est.set("saccade.peak_time_large", v, se, big.size,
+                    "median time of peak / duration of saccades over 3 deg (then calibrated)")
+            est.set("saccade.profile", "skewed", None, big.size, "velocity profiles skewed"
+                    if v < 0.47 else "kept skewed (near symmetric)")
+        else:
+            est.keep("saccade.peak_time_large", f"{big.size} saccades over 3 deg (need 10)")
+        pf = np.array([s.vpk * s.dur_ms * 1e-3 / s.amp for s in sacs if s.amp > 3])
+        if pf.size >= 10:
+            # a + b of the beta velocity from its peak factor (Vpeak D / A); the
+            # Savitzky-Golay speed under-reads sharp peaks, as it does in the data
+            from ..sim.saccade import beta_peak_factor, skew_shape
+            m = float(np.median(pf))
+            shapes = np.linspace(3.0, 20.0, 69)
+            tp = est.values.get("saccade.peak_time_large")
+            tl = tp.value if tp else base.saccade.peak_time_large
+            fac = np.array([beta_peak_factor(*skew_shape(20.0, tl, base.saccade.skew_scale_deg,
+                                                         sh)) for sh in shapes])
+            sh = float(np.interp(m, fac, shapes))
+            est.set("saccade.profile_shape", sh, None, pf.size,
+                    f"peak factor Vpeak D / A = {m:.2f} (median of saccades over 3 deg)")
+    else:
+        for k in ("saccade.d_ms_per_deg", "saccade.d0_ms", "saccade.peak_time_large"):
+            est.keep(k, f"{len(sacs)} saccades (need {MIN_SACCADES})")
+    # ----- PSOs
+    if len(sacs) >= MIN_SACCADES:
+        flags = np.array([s.pso_len > 0 for s in sacs], dtype=float)
+        v, se = _boot(flags, lambda a: float(np.mean(a.astype(float))), rng)
+        est.set("pso.probability", v, se, flags.size, "share of saccades with a PSO after")
+        withp = [s for s in sacs if s.pso_len > 0 and s.overshoot > 0.005]
+        if len(withp) >= MIN_SACCADES:
+            fs = recs[0].rate_hz
+            dur = np.array([s.pso_len / fs * 1e3 for s in withp])
+            v, se = _boot(dur, lambda a: float(np.median(a.astype(float))), rng)
+            est.set("pso.duration_ms", v, se, dur.size, "median PSO length")
+            la = np.log([s.amp for s in withp])
+            lo = np.log([s.overshoot for s in withp])
+            pairs = np.empty(len(withp), dtype=object)
+            pairs[:] = list(np.stack([la, lo], axis=1))
+
+            def fitp(a: np.ndarray) -> np.ndarray:
+                a = np.stack(a)
+                return np.polyfit(a[:, 0], a[:, 1], 1)
+            v, se = _boot(pairs, lambda a: float(fitp(a)[0]), rng)
+            est.set("pso.overshoot_exponent", v, se, len(withp),
+                    "log overshoot on log amplitude: slope")
+            v, se = _boot(pairs, lambda a: float(np.exp(fitp(a)[1])), rng)
+            est.set("pso.overshoot_deg", v, se, len(withp),
+                    "log overshoot on log amplitude: overshoot at 1 deg")
+            c = fitp(pairs)
+            resid = lo - np.polyval(c, la)
+            est.set("pso.overshoot_sd", float(np.std(resid)), None, len(withp),
+                    "residual SD (log units)")
+            est.values["pso.enabled"] = Estimate(True, None, len(withp), "PSOs present")
+        est.keep("pso.freq_hz", "not separable from the PSO length with labelled data")
+        est.keep("pso.damping", "not separable from the PSO length with labelled data")
+    # ----- fixational movements and tracker noise (structure function in fixations)
+    fix = [(k, a, b) for k, r in enumerate(recs) for a, b, lab in runs(r.label) if lab == FIX]
+    fs = recs[0].rate_hz
+    long_fix = [f for f in fix if f[2] - f[1] >= int(0.15 * fs)]
+    if len(long_fix) >= 10:
+        lags = np.arange(1, int(0.1 * fs) + 1)
+        # per fixation and lag: sum of squared increments and their count, so that
+        # the bootstrap only re-adds rows
+        acc = np.zeros((len(long_fix), lags.size))
+        cnt = np.zeros((len(long_fix), lags.size))
+        for i, (k, a, b) in enumerate(long_fix):
+            r = recs[k]
+            for axis in (r.x[a:b], r.y[a:b]):
+                for j, lag in enumerate(lags[lags < b - a]):
+                    d = axis[lag:] - axis[:-lag]
+                    d = d[np.isfinite(d)]
+                    acc[i, j] += np.sum(d * d)
+                    cnt[i, j] += d.size
+        dt = 1.0 / fs
+        sel = lags * dt >= 0.02
+        items = np.arange(len(long_fix))
+
+        per_fix = acc / np.where(cnt > 0, cnt, np.nan)
+
+        def line(idx: np.ndarray) -> tuple[float, float, float]:
+            # the median over fixations: the model's noise level has median 1
+            # (tracker.level_sd spreads it), and real fixations have heavy tails
+            idx = idx.astype(int)
+            sf = np.nanmedian(per_fix[idx], axis=0)
+            slope_, icpt_ = np.polyfit(lags[sel] * dt, sf[sel], 1)
+            return float(slope_), float(icpt_), float(sf[0])
+
+        def drift_d(idx: np.ndarray) -> float:
+            return line(idx)[0] / 2
+
+        def noise_sd(idx: np.ndarray) -> float:
+            return math.sqrt(max(line(idx)[1] / 2, 0.0))
+
+        def s2s(idx: np.ndarray) -> float:
+            slope_, _, s1 = line(idx)
+            return math.sqrt(max(s1 - slope_ * dt, 0.0))
+        v, se = _boot(items, drift_d, rng)
+        est.set("drift.diffusion_deg2_s", v, se, len(long_fix),
+                "structure function of fixations, 20-100 ms: slope / 2 (per axis)")
+        est.values["drift.enabled"] = Estimate(True, None, len(long_fix), "drift present")
+        sd, se_sd = _boot(items, noise_sd, rng)
+        rms, se_rms = _boot(items, s2s, rng)
+        ratio = rms / sd if sd > 0 else float("nan")
+        how = "structure function of fixations: intercept (STD), lag 1 less drift (RMS-S2S)"
+        if math.isfinite(ratio) and not COLOURED_RATIO[0] <= ratio <= COLOURED_RATIO[1]:
+            sd = rms / min(max(ratio, COLOURED_RATIO[0]), COLOURED_RATIO[1])
+            how += f"; ratio {ratio:.3g} outside what 1/f^alpha noise reaches, STD set from it"
+        est.set("tracker.std_deg", sd, se_sd, len(long_fix), how)
+        est.set("tracker.rms_s2s_deg", rms, se_rms, len(long_fix), how)
+        est.set("tracker.noise", "coloured", None, len(long_fix), "level and colour fitted")
+        # noise level spread: log RMS-S2S per fixation beyond its sampling spread
+        per, nn = [], []
+        for k, a, b in long_fix:
+            r = recs[k]
+            d = np.hypot(np.diff(r.x[a:b]), np.diff(r.y[a:b]))
+            d = d[np.isfinite(d)]
+            if d.size > 20:
+                per.append(math.log(math.sqrt(np.mean(d * d))))
+                nn.append(d.size)
+        if len(per) >= 10:
+            extra = float(np.var(per) - np.mean(1.0 / (2.0 * np.array(nn))))
+            est.set("tracker.level_sd", math.sqrt(max(extra, 0.0)), None, len(per),
+                    "SD of log RMS-S2S across fixations beyond sampling error")
+        est.keep("drift.tau_s", "fixations too short to see the walk relax")
+        est.keep("tremor.rms_deg", "not separable from tracker noise at this rate")
+    else:
+        est.keep("drift.diffusion_deg2_s", f"{len(long_fix)} fixations of 150 ms (need 10)")
+    # ----- microsaccades
+    fix_s = sum((b - a) / fs for _, a, b in fix)
+    if len(micro) >= 10 and fix_s > 0:
+        amps = np.array([s.amp for s in micro])
+        est.set("microsaccade.rate_hz", len(micro) / fix_s, math.sqrt(len(micro)) / fix_s,
+                len(micro), f"small saccades (< {SMALL_DEG:g} deg, not corrective) per s of "
+                "fixation")
+        v, se = _boot(amps, lambda a: float(np.median(a.astype(float))), rng)
+        est.set("microsaccade.amplitude_median_deg", v, se, amps.size, "median amplitude")
+        est.set("microsaccade.amplitude_sd", float(np.std(np.log(amps))), None, amps.size,
+                "SD of log amplitude")
+        est.values["microsaccade.enabled"] = Estimate(True, None, len(micro), "present")
+        prev_end = {}
+        gaps = []
+        for i, s_ in enumerate(sacs):
+            if s_.kind == "micro" and i > 0 and sacs[i - 1].rec == s_.rec:
+                gaps.append(s_.t0 - sacs[i - 1].t1)
+        if len(gaps) >= 10:
+            mi = float(np.percentile(gaps, 5))
+            mi = min(mi, 0.9 / est.values["microsaccade.rate_hz"].value)
+            est.set("microsaccade.min_interval_s", max(mi, 0.0), None, len(gaps),
+                    "5th percentile of the time from the saccade before (its PSO included)")
+        del prev_end
+    else:
+        est.keep("microsaccade.rate_hz", f"{len(micro)} microsaccades (need 10)")
+    # ----- corrective saccades
+    big = [s for s in prim if s.amp > 3]
+    if len(big) >= 10:
+        after = {id(p): None for p in big}
+        gaps, gains = [], []
+        for i, s in enumerate(sacs):
+            if s.kind == "corrective" and i > 0 and id(sacs[i - 1]) in after:
+                p = sacs[i - 1]
+                gaps.append((s.t0 - p.t1) * 1e3)
+                gains.append(p.amp / max(math.hypot(p.dx + s.dx, p.dy + s.dy), 1e-9))
+        if len(gaps) >= 5:
+            est.set("corrective.probability", len(gaps) / len(big),
+                    math.sqrt(len(gaps) * (1 - len(gaps) / len(big))) / len(big), len(big),
+                    "share of saccades over 3 deg followed by a corrective one")
+            g = np.array(gains)
+            v, se = _boot(g, lambda a: float(np.mean(a.astype(float))), rng)
+            est.set("corrective.gain_mean", v, se, g.size, "primary / (primary + corrective)")
+            est.set("corrective.gain_sd", float(np.std(g)), None, g.size, "SD of the gain")
+            mu, sd_ = _lognormal_moments(np.array(gaps))
+            est.set("corrective.latency_mean_ms", mu, sd_ / math.sqrt(len(gaps)), len(gaps),
+                    "mean time from the primary's end (its PSO included) to the corrective")
+            est.set("corrective.latency_sd_ms", sd_, None, len(gaps), "SD of that time")
+            est.values["corrective.enabled"] = Estimate(True, None, len(gaps), "present")
+        else:
+            est.keep("corrective.probability", f"{len(gaps)} corrective saccades (need 5)")
+    # ----- fixation episodes: from the landing of one look point's saccades to the next
+    episodes = []
+    for i in range(1, len(prim)):
+        a, b = prim[i - 1], prim[i]
+        if a.rec != b.rec:
+            continue
+        landing = a.t1
+        for s in sacs:
+            if s.rec == a.rec and s.kind == "corrective" and a.t1 <= s.t0 < b.t0:
+                landing = max(landing, s.t1)
+        episodes.append(b.t0 - landing)
+    episodes = [e for e in episodes if e > 0]
+    if len(episodes) >= 10:
+        from scipy import stats
+        e = np.array(episodes)
+        fits = {"gamma": stats.gamma.fit(e, floc=0), "lognormal": stats.lognorm.fit(e, floc=0)}
+        aic = {k: -2 * np.sum(getattr(stats, "gamma" if k == "gamma" else "lognorm").logpdf(
+            e, *v)) for k, v in fits.items()}
+        fam = min(aic, key=aic.get)
+        est.set("fixation.family", fam, None, e.size,
+                "lower AIC of gamma and lognormal (" + ", ".join(f"{k} {v:.1f}" for k, v in
+                                                                 aic.items()) + ")")
+        v, se = _boot(e, lambda a: float(np.mean(a.astype(float))), rng)
+        est.set("fixation.mean_s", v, se, e.size, "mean time between look points' saccades")
+        v, se = _boot(e, lambda a: float(np.std(a.astype(float))), rng)
+        est.set("fixation.sd_s", v, se, e.size, "its SD")
+        est.set("fixation.min_s", float(max(min(e.min(), base.fixation.min_s), 0.03)), None,
+                e.size, "shortest observed (at most the base's)")
+    else:
+        est.keep("fixation.mean_s", f"{len(episodes)} fixation episodes (need 10)")
+    # ----- free viewing: the primary saccades
+    if len(big) >= 10:
+        from scipy import stats
+        from scipy.special import iv
+        from scipy.optimize import brentq
+        amps = np.array([s.amp for s in prim if s.amp >= SMALL_DEG])
+        k, _, scale = stats.gamma.fit(amps, floc=0)
+        est.set("freeview.amplitude_shape", float(k), None, amps.size, "gamma ML fit")
+        v, se = _boot(amps, lambda a: float(np.median(a.astype(float))), rng)
+        est.set("freeview.amplitude_median_deg", v, se, amps.size, "median primary amplitude")
+        c2 = float(np.mean([math.cos(2 * math.atan2(s.dy, s.dx)) for s in prim]))
+        if c2 > 0.01:
+            kap = brentq(lambda q: iv(2, q) / iv(0, q) - c2, 1e-3, 50.0) \
+                if c2 < iv(2, 50.0) / iv(0, 50.0) else 50.0
+        else:
+            kap = 0.0
+        est.set("freeview.horizontal_bias", float(kap), None, len(prim),
+                "von Mises kappa from E cos 2 theta = I2 / I0")
+        xs = np.concatenate([r.x[np.isfinite(r.x)] for r in recs])
+        ys = np.concatenate([r.y[np.isfinite(r.y)] for r in recs])
+        est.set("freeview.extent_x_deg", float(np.percentile(np.abs(xs), 99)), None, xs.size,
+                "99th percentile of |x|")
+        est.set("freeview.extent_y_deg", float(np.percentile(np.abs(ys), 99)), None, ys.size,
+                "99th percentile of |y|")
+        est.values["freeview.enabled"] = Estimate(True, None, len(prim), "free viewing source")
+    # ----- blinks and data loss
+    bl, loss = [], []
+    for r in recs:
+        for a, b, lab in runs(r.label):
+            d = (b - a) / r.rate_hz * 1e3
+            if lab == BLINK:
+                (bl if d >= 50 else loss).append(d)
+    if len(bl) >= 3:
+        est.set("blink.rate_per_min", len(bl) / total_s * 60, math.sqrt(len(bl)) / total_s * 60,
+                len(bl), "blinks (losses of 50 ms or more) per minute")
+        mu, sd_ = _lognormal_moments(np.array(bl))
+        est.set("blink.duration_family", "lognormal", None, len(bl), "right-skewed durations")
+        est.set("blink.duration_mean_ms", mu, sd_ / math.sqrt(len(bl)), len(bl), "mean duration")
+        est.set("blink.duration_sd_ms", max(sd_, 1.0), None, len(bl), "SD of the durations")
+    else:
+        est.keep("blink.rate_per_min", f"{len(bl)} blinks (need 3)")
+    est.set("tracker.dropout_rate_per_min", len(loss) / total_s * 60, None, len(loss),
+            "losses under 50 ms per minute")
+    if len(loss) >= 3:
+        est.set("tracker.dropout_median_ms", float(np.median(loss)), None, len(loss),
+                "median length")
+    # ----- assemble: every estimate on top of the base; refuse nothing silently
+    changes = {k: e.value for k, e in est.values.items()}
+    params = _apply(base, changes, est)
+    params = _calibrate(params, recs, est)
+    return params, est
+
+
+#: (parameter, summary statistic, additive or multiplicative, exponent): estimates whose
+#: measurement is biased by the measuring itself (smoothing, overlap of components) are
+#: corrected by simulation: resynthesise, measure the same way, move the parameter by
+#: the difference (indirect inference, two rounds)
+CALIBRATED = (
+    ("saccade.peak_time_large", "peak_time_frac", "add", 1.0),
+    ("tracker.rms_s2s_deg", "rms_s2s_deg", "mul", 1.0),
+    ("tracker.std_deg", "std_deg", "mul", 1.0),
+    ("drift.diffusion_deg2_s", "disp_200ms_deg", "mul", 2.0),
+)
+
+
+def _calibrate(params: Params, recs: list[Labelled], est: Estimates, rounds: int = 2
+               ) -> Params:
+    from ..analysis.measure import summary
+    from ..sim import simulate
+    todo = [c for c in CALIBRATED if c[0] in est.values]
+    if not todo:
+        return params
+    target = summary(recs)
+    for _ in range(rounds):
+        synth = [Labelled.from_recording(simulate(float(r.t[-1] - r.t[0]), seed=i + 1,
+                                                  params=params)) for i, r in enumerate(recs)]
+        got = summary(synth)
+        changes = {}
+        for dotted, stat, how, power in todo:
+            g, t = got[stat], target[stat]
+            if not (math.isfinite(g) and math.isfinite(t)) or g == 0:
+                continue
+            cur = est.values[dotted].value
+            new = cur + (t - g) if how == "add" else cur * (t / g) ** power
+            changes[dotted] = new
+        trial = _apply(params, changes, Estimates())
+        for dotted, v in changes.items():
+            group, name = dotted.split(".")
+            if getattr(getattr(trial, group), name) == v:
+                e = est.values[dotted]
+                e.value = v
+        params = trial
+    for dotted, stat, _, _ in todo:
+        e = est.values[dotted]
+        e.how += f"; calibrated by resynthesis to the data's {stat}"
+    return params
+
+
+def _apply(base: Params, changes: dict[str, Any], est: Estimates) -> Params:
+    """``base`` with the changes, one group at a time (cross-field checks see the
+    whole group); a change the model refuses is kept at the base and reported."""
+    params = base
+    groups: dict[str, dict[str, Any]] = {}
+    for k, v in changes.items():
+        groups.setdefault(k.split(".")[0], {})[k] = v
+    for g in sorted(groups, key=lambda g: g == "pso"):     # pso checks fixation.min_s
+        try:
+            params = params.replace(**groups[g])
+            continue
+        except Exception:  # noqa: BLE001 - fall back to one change at a time
+            pass
+        for k, v in groups[g].items():
+            try:
+                params = params.replace(**{k: v})
+            except Exception as e:  # noqa: BLE001 - a combination the model refuses
+                est.kept[k] = f"estimate {v!r} refused by the model ({e})"
+                est.values.pop(k, None)
+    return params
