@@ -41,6 +41,8 @@ ROWS = [
     ("blink_per_min", "blinks per minute"),
     ("blink_dur_median_ms", "blink duration median (ms)"),
     ("min_interval_ms", "minimum sample interval (ms)"),
+    ("small_sac_per_min", "saccades under 1.5 deg per minute"),
+    ("large_sac_per_min", "saccades of 1.5 deg or more per minute"),
 ]
 
 

@@ -208,6 +208,31 @@ def cmd_stimuli(args: argparse.Namespace) -> int:
     return run_stimuli(args, params, source)
 
 
+def cmd_fit(args: argparse.Namespace) -> int:
+    from .fit import FitError
+    from .pipelines.fit import FitOutputError, FitRequest, run_fit
+    from .io.presets import PresetError
+    geometry: dict[str, Any] = {}
+    if args.screen_px:
+        geometry["screen_px"] = args.screen_px
+    if args.screen_m:
+        geometry["screen_m"] = args.screen_m
+    if args.distance_m is not None:
+        geometry["distance_m"] = args.distance_m
+    req = FitRequest(tuple(args.recordings), Path(args.out),
+                     Path(args.report) if args.report else None, args.base, args.strict,
+                     args.overwrite, geometry)
+    try:
+        result = run_fit(req)
+    except (FitError, FitOutputError, PresetError) as e:
+        raise CLIError(str(e), "eyeviewer fit") from None
+    kept = len(result.estimates.kept)
+    print(f"fitted {len(result.estimates.values)} parameters from {len(result.names)} "
+          f"recording(s); {kept} kept at the base preset ({args.base}); wrote {args.out}"
+          + (f" and {args.report}" if args.report else ""))
+    return 0
+
+
 def cmd_presets(args: argparse.Namespace) -> int:
     from .io.presets import bundled, preset_description
     for name, path in bundled().items():
@@ -262,6 +287,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="redo trials already complete")
     add_model_options(p)
     p.set_defaults(func=cmd_stimuli)
+
+    p = sub.add_parser("fit", help="fit the model to recordings: a preset (+ HTML report)",
+                       description="Estimate the model's parameters from one person's (or one "
+                       "tracker's) recordings, fitted together, and write them as a preset "
+                       "that --preset reads.  Unlabelled recordings are segmented by an "
+                       "adaptive velocity threshold with PSO detection.",
+                       epilog="example: eyeviewer fit rec1.tsv rec2.tsv --out me.toml "
+                       "--report me.html")
+    p.add_argument("recordings", nargs="+", metavar="RECORDING",
+                   help="BIDS physio (.tsv.gz), CSV/TSV with time, x, y [, label], or "
+                   "lookAtPoint_EL .npy")
+    p.add_argument("--out", required=True, metavar="PRESET.toml", help="the fitted preset")
+    p.add_argument("--report", metavar="REPORT.html", help="also write an HTML report")
+    p.add_argument("--base", default="human", metavar="PRESET",
+                   help="preset whose values undetermined parameters keep (default human)")
+    p.add_argument("--strict", action="store_true",
+                   help="fail if any parameter cannot be determined from the data")
+    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    p.add_argument("--screen-px", metavar="WxH", help="pixel data: screen size in pixels")
+    p.add_argument("--screen-m", metavar="WxH", help="pixel data: screen size in metres")
+    p.add_argument("--distance-m", type=_number, metavar="M", help="pixel data: eye distance")
+    p.set_defaults(func=cmd_fit)
 
     p = sub.add_parser("presets", help="list the bundled presets")
     p.set_defaults(func=cmd_presets)

@@ -138,7 +138,8 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
     (Vpeak = gain A^exponent over saccades 0.5-20 deg), ``rms_s2s_deg``,
     ``std_deg`` (central 100 ms of fixations), ``disp_200ms_deg``,
     ``psd_slope_2_20``, ``psd_slope_20_100``, ``blink_per_min``,
-    ``blink_dur_median_ms`` (runs labelled blink), ``min_interval_ms``.
+    ``blink_dur_median_ms`` (runs labelled blink), ``min_interval_ms``,
+    ``small_sac_per_min`` and ``large_sac_per_min`` (below and above 1.5 deg).
     ``rms_s2s_deg`` is the median over fixations of each one's RMS; ``std_deg``
     and ``disp_200ms_deg`` are medians over fixations and windows.
     """
@@ -207,4 +208,6 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         "blink_per_min": len(bl) / dur_s * 60 if dur_s else float("nan"),
         "blink_dur_median_ms": float(np.median(bl)) if bl else float("nan"),
         "min_interval_ms": min_dt * 1e3,
+        "small_sac_per_min": float(np.sum(amps < 1.5)) / dur_s * 60 if dur_s else float("nan"),
+        "large_sac_per_min": float(np.sum(amps >= 1.5)) / dur_s * 60 if dur_s else float("nan"),
     }

@@ -165,6 +165,12 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
         v, se = _boot(rows, icpt, rng)
         est.set("saccade.d0_ms", v, se, len(ms), "least squares duration on amplitude")
         est.set("saccade.main_sequence", "linear", None, len(ms), "duration law")
+        d_, d0_ = np.polyfit(ms[:, 0], ms[:, 1], 1)
+        pred = np.maximum(d_ * ms[:, 0] + d0_, 1e-3)
+        resid = np.log(ms[:, 1] / pred)
+        quant = np.mean((1e3 / recs[0].rate_hz / ms[:, 1]) ** 2) / 12   # rounding to samples
+        est.set("saccade.duration_sd", float(math.sqrt(max(np.var(resid) - quant, 0.0))), None,
+                len(ms), "SD of log duration about the main sequence, less sample rounding")
         big = np.array([s.tpk for s in sacs if s.amp > 3])
         if big.size >= 10:
             v, se = _boot(big, lambda a: float(np.median(a.astype(float))), rng)
@@ -437,6 +443,9 @@ CALIBRATED = (
     ("tracker.rms_s2s_deg", "rms_s2s_deg", "mul", 1.0),
     ("tracker.std_deg", "std_deg", "mul", 1.0),
     ("drift.diffusion_deg2_s", "disp_200ms_deg", "mul", 2.0),
+    # episodes cut short by the next look point leave less time for microsaccades
+    ("microsaccade.rate_hz", "small_sac_per_min", "mul", 1.0),
+    ("fixation.mean_s", "large_sac_per_min", "mul", -1.0),
 )
 
 

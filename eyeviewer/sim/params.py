@@ -111,6 +111,9 @@ class SaccadeParams(_Group):
                                "skewed profile: SD of the time of peak from saccade to saccade")
     profile_shape: float = _num(6.0, 3.0, 20.0, "",
                                 "skewed profile: a + b of the beta velocity (6 is the quintic's)")
+    duration_sd: float = _num(0.0, 0.0, 1.0, "log units",
+                              "saccade-to-saccade spread of the duration (and so of the peak "
+                              "velocity): duration x exp(duration_sd z)")
     main_sequence: str = _choice("linear", ("linear", "saturating"),
                                  "linear: dt = d theta + D0; saturating: Vpeak = Vmax (1 - exp(-A/c))")
     vmax_deg_s: float = _num(600.0, 50.0, 1500.0, "deg/s", "saturating main sequence: Vmax")

@@ -300,6 +300,8 @@ class Timeline:
             dt_s = saturating_duration_s(amp, s.vmax_deg_s, s.c_deg, factor) + noise_ms * 1e-3
         else:
             dt_s = (s.d_ms_per_deg * amp + s.d0_ms + noise_ms) * 1e-3
+        if s.duration_sd > 0:
+            dt_s *= math.exp(s.duration_sd * self._rng["profile"].standard_normal())
         dt_s = max(dt_s, 1e-6)
         ex, ey = x1, y1
         p = self.params.pso
