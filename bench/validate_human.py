@@ -43,6 +43,8 @@ ROWS = [
     ("min_interval_ms", "minimum sample interval (ms)"),
     ("small_sac_per_min", "saccades under 1.5 deg per minute"),
     ("large_sac_per_min", "saccades of 1.5 deg or more per minute"),
+    ("small_sac_amp_median", "median amplitude under 1.5 deg"),
+    ("large_sac_amp_median", "median amplitude from 1.5 deg"),
 ]
 
 

@@ -209,5 +209,9 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         "blink_dur_median_ms": float(np.median(bl)) if bl else float("nan"),
         "min_interval_ms": min_dt * 1e3,
         "small_sac_per_min": float(np.sum(amps < 1.5)) / dur_s * 60 if dur_s else float("nan"),
+        "small_sac_amp_median": float(np.median(amps[amps < 1.5])) if (amps < 1.5).any()
+        else float("nan"),
+        "large_sac_amp_median": float(np.median(amps[amps >= 1.5])) if (amps >= 1.5).any()
+        else float("nan"),
         "large_sac_per_min": float(np.sum(amps >= 1.5)) / dur_s * 60 if dur_s else float("nan"),
     }

@@ -87,7 +87,9 @@ def fit(recordings: Sequence[Any], base: Params | str | None = "human", *,
             base = load_preset(base)
         except PresetError as e:
             raise FitError(str(e)) from None
-    recs, names, dets = [], [], []
+    recs: list[Labelled] = []
+    names: list[str] = []
+    dets: list[Any] = []
     for r in recordings:
         if isinstance(r, Labelled):
             rec, labelled, name = r, bool((r.label >= 0).any()), "recording"
@@ -97,12 +99,9 @@ def fit(recordings: Sequence[Any], base: Params | str | None = "human", *,
             except RecordingError as e:
                 raise FitError(str(e)) from None
             name = str(r)
-        det = None
-        if not labelled:
-            rec, det = segment(rec)
         recs.append(rec)
         names.append(name)
-        dets.append(det)
+        dets.append(None if labelled else "segment")
     rates = {round(r.rate_hz) for r in recs}
     if len(rates) > 1:
         raise FitError(f"recordings sampled at different rates ({sorted(rates)} Hz); fit one "
@@ -111,6 +110,9 @@ def fit(recordings: Sequence[Any], base: Params | str | None = "human", *,
     if valid < MIN_VALID_S:
         raise FitError(f"{valid:.1f} s of valid gaze is too short to fit (need at least "
                        f"{MIN_VALID_S:g} s)")
+    for i, d in enumerate(dets):
+        if d is not None:
+            recs[i], dets[i] = segment(recs[i])
     params, est = estimate(recs, base, seed)
     if strict and est.kept:
         k, why = sorted(est.kept.items())[0]

@@ -169,8 +169,10 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
         pred = np.maximum(d_ * ms[:, 0] + d0_, 1e-3)
         resid = np.log(ms[:, 1] / pred)
         quant = np.mean((1e3 / recs[0].rate_hz / ms[:, 1]) ** 2) / 12   # rounding to samples
-        est.set("saccade.duration_sd", float(math.sqrt(max(np.var(resid) - quant, 0.0))), None,
-                len(ms), "SD of log duration about the main sequence, less sample rounding")
+        v, se = _boot(resid, lambda a: math.sqrt(max(float(np.var(a.astype(float))) - quant,
+                                                     0.0)), rng)
+        est.set("saccade.duration_sd", v, se, len(ms),
+                "SD of log duration about the main sequence, less sample rounding")
         big = np.array([s.tpk for s in sacs if s.amp > 3])
         if big.size >= 10:
             v, se = _boot(big, lambda a: float(np.median(a.astype(float))), rng)
@@ -334,7 +336,7 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
         for i, s in enumerate(sacs):
             if s.kind == "corrective" and i > 0 and id(sacs[i - 1]) in after:
                 p = sacs[i - 1]
-                gaps.append((s.t0 - p.t1) * 1e3)
+                gaps.append((s.t0 - p.t1) * 1e3 - p.pso_len / recs[p.rec].rate_hz * 1e3)
                 gains.append(p.amp / max(math.hypot(p.dx + s.dx, p.dy + s.dy), 1e-9))
         if len(gaps) >= 5:
             est.set("corrective.probability", len(gaps) / len(big),
@@ -346,7 +348,7 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
             est.set("corrective.gain_sd", float(np.std(g)), None, g.size, "SD of the gain")
             mu, sd_ = _lognormal_moments(np.array(gaps))
             est.set("corrective.latency_mean_ms", mu, sd_ / math.sqrt(len(gaps)), len(gaps),
-                    "mean time from the primary's end (its PSO included) to the corrective")
+                    "mean time from the end of the primary's PSO to the corrective")
             est.set("corrective.latency_sd_ms", sd_, None, len(gaps), "SD of that time")
             est.values["corrective.enabled"] = Estimate(True, None, len(gaps), "present")
         else:
@@ -446,6 +448,9 @@ CALIBRATED = (
     # episodes cut short by the next look point leave less time for microsaccades
     ("microsaccade.rate_hz", "small_sac_per_min", "mul", 1.0),
     ("fixation.mean_s", "large_sac_per_min", "mul", -1.0),
+    # measured amplitudes include the PSO's overshoot and screen-edge redraws
+    ("microsaccade.amplitude_median_deg", "small_sac_amp_median", "mul", 1.0),
+    ("freeview.amplitude_median_deg", "large_sac_amp_median", "mul", 1.0),
 )
 
 

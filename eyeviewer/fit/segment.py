@@ -45,13 +45,15 @@ def segment(rec: Labelled) -> tuple[Labelled, Detection]:
     pt = 100.0
     for _ in range(100):
         below = sp[ok & (sp < pt)]
+        if below.size < 2:
+            break
         new = float(below.mean() + 6 * below.std())
         if abs(new - pt) < 1.0:
             pt = new
             break
         pt = new
     below = sp[ok & (sp < pt)]
-    onset = float(below.mean() + 3 * below.std())
+    onset = float(below.mean() + 3 * below.std()) if below.size else pt
     lab = np.full(rec.t.size, FIX, dtype=np.int8)
     fast = ok & (sp > onset)
     min_len = max(2, int(round(0.006 * fs)))
