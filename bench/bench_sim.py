@@ -2,7 +2,8 @@
 
 The floor is drawing 6 standard normals per output sample with numpy (jitter x,
 jitter y, pupil, period, tracker x, tracker y: the random numbers the model
-needs).  Both are timed side by side in one run, repeated; medians are printed.
+needs).  Both are timed side by side in one run, repeated; medians are printed, and the
+ratio of the fastest runs (the floor's time varies most: it allocates 170 MB/h).
 Targets: the chapter model <= 3x the floor (issue 2), the ``human`` preset <= 4x
 (issue 10).  Also times a streaming ``advance(1/60)`` (target < 1 ms), with the
 chapter model and with every component of ``human`` on.
@@ -56,7 +57,8 @@ def main() -> None:
         pair = statistics.median(s / f for s, f in zip(ts, floor_t))
         print(f"simulate {a.hours:g} h at 1000 Hz ({n} samples), {name}: median {ms:.3f} s over "
               f"{a.repeat} runs (min {min(ts):.3f}, max {max(ts):.3f}); ratio to the floor "
-              f"{ms / mf:.2f} of the medians, {pair:.2f} median of the pairs (target <= {target})")
+              f"{ms / mf:.2f} of the medians, {pair:.2f} median of the pairs, "
+              f"{min(ts) / min(floor_t):.2f} of the fastest runs (target <= {target})")
 
     for name, src, params in (("random", None, None), ("interactive", InteractiveSource(), None),
                               ("human, free viewing", None, human)):

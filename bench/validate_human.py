@@ -44,6 +44,8 @@ ROWS = [
     ("small_sac_per_min", "saccades under 1.5 deg per minute"),
     ("large_sac_per_min", "saccades of 1.5 deg or more per minute"),
     ("small_sac_amp_median", "median amplitude under 1.5 deg"),
+    ("after_peak_speed", "peak speed 40 ms after saccades > 2 deg (deg/s)"),
+    ("after_back_deg", "swing back 40 ms after saccades > 2 deg (deg)"),
     ("large_sac_amp_median", "median amplitude from 1.5 deg"),
 ]
 

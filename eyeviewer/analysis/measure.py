@@ -139,7 +139,10 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
     ``std_deg`` (central 100 ms of fixations), ``disp_200ms_deg``,
     ``psd_slope_2_20``, ``psd_slope_20_100``, ``blink_per_min``,
     ``blink_dur_median_ms`` (runs labelled blink), ``min_interval_ms``,
-    ``small_sac_per_min`` and ``large_sac_per_min`` (below and above 1.5 deg).
+    ``small_sac_per_min`` and ``large_sac_per_min`` (below and above 1.5 deg),
+    ``small_sac_amp_median``, ``large_sac_amp_median``; ``after_peak_speed`` and
+    ``after_back_deg``: medians over saccades over 2 deg of the peak speed and of the
+    largest swing back in the 40 ms after them (:mod:`eyeviewer.analysis.c2st`).
     ``rms_s2s_deg`` is the median over fixations of each one's RMS; ``std_deg``
     and ``disp_200ms_deg`` are medians over fixations and windows.
     """
@@ -186,6 +189,13 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         expo, lg = np.polyfit(a_, v_, 1)
         gain = float(np.exp(lg))
     f, p = fixation_psd(recs)
+    from .c2st import SAC_FEATURES, saccade_features
+    sf = np.vstack([saccade_features(r) for r in recs])
+    sf = sf[sf[:, 0] > 2.0]
+    after_speed = float(np.median(sf[:, SAC_FEATURES.index("after_peak_speed")])) if sf.size \
+        else float("nan")
+    after_back = float(np.median(sf[:, SAC_FEATURES.index("after_back")])) if sf.size \
+        else float("nan")
     return {
         "fix_dur_median_ms": float(np.median(fd)) if fd else float("nan"),
         "fix_dur_q25_ms": float(np.percentile(fd, 25)) if fd else float("nan"),
@@ -208,6 +218,7 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         "blink_per_min": len(bl) / dur_s * 60 if dur_s else float("nan"),
         "blink_dur_median_ms": float(np.median(bl)) if bl else float("nan"),
         "min_interval_ms": min_dt * 1e3,
+        "after_peak_speed": after_speed, "after_back_deg": after_back,
         "small_sac_per_min": float(np.sum(amps < 1.5)) / dur_s * 60 if dur_s else float("nan"),
         "small_sac_amp_median": float(np.median(amps[amps < 1.5])) if (amps < 1.5).any()
         else float("nan"),

@@ -451,6 +451,8 @@ CALIBRATED = (
     # measured amplitudes include the PSO's overshoot and screen-edge redraws
     ("microsaccade.amplitude_median_deg", "small_sac_amp_median", "mul", 1.0),
     ("freeview.amplitude_median_deg", "large_sac_amp_median", "mul", 1.0),
+    # the PSO's swing back sets its size
+    ("pso.overshoot_deg", "after_back_deg", "mul", 1.0),
 )
 
 

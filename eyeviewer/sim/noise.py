@@ -141,7 +141,9 @@ class NoiseProcess:
             return
         keep_from = int(self.grid_index(np.array([t_ns]), self.fs_hz)[0])
         drop = min(keep_from - self._base, self._len - self._history)
-        if drop > 0:
+        # only when at least half the buffer goes: each value is then moved O(1) times
+        # on average (the timeline may have generated far ahead of the samples)
+        if drop > 0 and 2 * drop >= self._len:
             keep = self._len - drop
             self._y[:keep] = self._y[drop:self._len]
             self._w[:keep] = self._w[drop:self._len]

@@ -193,8 +193,10 @@ class Simulator:
         self._tx = NoiseProcess(tsos, fs, self._rng["tremor_x"], tsettle)
         self._ty = NoiseProcess(tsos, fs, self._rng["tremor_y"], tsettle)
         tr = p.tracker
-        self._level = NoiseProcess(ou_sos(1.0 / tr.level_tau_s, tr.level_tau_s, fs), fs,
-                                   self._rng["tracker_level"], int(5 * tr.level_tau_s * fs))
+        # the level changes slowly: its own grid, 50 points per relaxation time (held between)
+        lfs = min(fs, 50.0 / tr.level_tau_s)
+        self._level = NoiseProcess(ou_sos(1.0 / tr.level_tau_s, tr.level_tau_s, lfs), lfs,
+                                   self._rng["tracker_level"], int(5 * tr.level_tau_s * lfs))
         self._procs = (self._jx, self._jy, self._pupil, self._dx, self._dy, self._tx, self._ty,
                        self._level)
         self._periods = _Buffered(self._rng["period"])
@@ -412,10 +414,13 @@ class Simulator:
                 else:   # the filter changed: keep its state's scale
                     zi = self._colour_zi
                 self._colour_sos, self._colour_zi = sos, zi
-            e, self._colour_zi = sosfilt(self._colour_sos, z, axis=0, zi=self._colour_zi)
+            zt = np.ascontiguousarray(z.T)          # filtering along the last axis is faster
+            e, zi = sosfilt(self._colour_sos, zt, axis=-1,
+                            zi=np.ascontiguousarray(np.moveaxis(self._colour_zi, -1, 1)))
+            self._colour_zi = np.moveaxis(zi, 1, -1)
             if tr.level_sd > 0:
-                e = e * self._noise_level(t)[:, None]
-            xt, yt = x + e[:, 0], y + e[:, 1]
+                e *= self._noise_level(t)
+            xt, yt = x + e[0], y + e[1]
         elif tr.enabled and tr.sigma_deg > 0:
             sd = tr.sigma_deg * self._noise_level(t) if tr.level_sd > 0 else tr.sigma_deg
             xt = x + sd * z[:, 0]
@@ -461,12 +466,16 @@ class Simulator:
         if p.sampling.clock == "grid":
             k = min(int((t_end - nxt) / nominal * 1.02) + 16, max_k)
             idx = self._next_k + np.arange(k + 1, dtype=np.float64)
-            jit = np.clip(self._periods.peek(k + 1) * (p.sampling.jitter_ms * 1e6),
-                          -0.25 * nominal, 0.25 * nominal)
-            times = np.maximum(np.rint(idx * nominal + jit).astype(np.int64), 0)
+            if p.sampling.jitter_ms > 0:
+                jit = np.clip(self._periods.peek(k + 1) * (p.sampling.jitter_ms * 1e6),
+                              -0.25 * nominal, 0.25 * nominal)
+                times = np.maximum(np.rint(idx * nominal + jit).astype(np.int64), 0)
+            else:      # no jitter: no draws (the period stream serves only this)
+                times = np.rint(idx * nominal).astype(np.int64)
             times[0] = nxt
             m = min(int(np.searchsorted(times, t_end, side="right")), k)
-            self._periods.take(m)
+            if p.sampling.jitter_ms > 0:
+                self._periods.take(m)
             self._next_k += m
             self._next_sample_ns = int(times[m])
             return times[:m]

@@ -45,7 +45,11 @@ _MICRO_GUARD_NS = 60_000_000    # no microsaccade this close to the end of an ep
 
 
 class Segments:
-    """Column store with capacity doubling (the timeline grows forward)."""
+    """Column store with capacity doubling (the timeline grows forward).
+
+    Rows live in one structured array (one assignment per row); the last row is
+    also kept as a dict, since planning reads it at every event.
+    """
 
     DTYPES: dict[str, type] = {
         "t0": np.int64, "t1": np.int64, "kind": np.int8, "sub": np.int8,
@@ -53,25 +57,29 @@ class Segments:
         "dur": float, "pa": float, "pb": float, "dx": float, "dy": float}
 
     def __init__(self, dtypes: dict[str, type] | None = None) -> None:
-        self._cols = {k: np.zeros(64, dtype=t) for k, t in (dtypes or self.DTYPES).items()}
+        self._dtype = np.dtype(list((dtypes or self.DTYPES).items()))
+        self._names = self._dtype.names or ()
+        self._arr = np.zeros(64, dtype=self._dtype)
+        self._last: dict[str, float] = {}
         self.n = 0
 
     def append(self, **row: float) -> None:
-        if self.n == next(iter(self._cols.values())).size:
-            for k, v in self._cols.items():
-                self._cols[k] = np.concatenate([v, np.zeros_like(v)])
-        for k in self._cols:
-            self._cols[k][self.n] = row.get(k, 0)
+        if self.n == self._arr.size:
+            self._arr = np.concatenate([self._arr, np.zeros_like(self._arr)])
+        vals = tuple(row.get(k, 0) for k in self._names)
+        self._arr[self.n] = vals
+        self._last = dict(zip(self._names, vals))
         self.n += 1
 
     def __getitem__(self, key: str) -> NDArray:
-        return self._cols[key][:self.n]
+        return self._arr[key][:self.n]
 
     def last(self, key: str) -> float:
-        return self._cols[key][self.n - 1].item()
+        return self._last[key]
 
     def set_last(self, key: str, value: float) -> None:
-        self._cols[key][self.n - 1] = value
+        self._arr[key][self.n - 1] = value
+        self._last[key] = value
 
 
 @dataclass
