@@ -20,7 +20,8 @@ from ..sim.params import COLOURED_RATIO, Params, field_info
 
 #: saccades below this amplitude (deg) are microsaccades or corrective saccades
 SMALL_DEG = 1.5
-#: a small saccade within this time (s) after a large one, in its direction, corrects it
+#: a saccade within this time (s) after one at least twice its size, in its direction,
+#: corrects it
 CORRECTIVE_WINDOW_S = 0.5
 MIN_SACCADES = 20
 
@@ -105,18 +106,18 @@ def _collect(recs: list[Labelled]) -> list[_Sac]:
             out.append(_Sac(k, a, b, float(rec.t[a]), float(rec.t[b - 1]) + 1 / fs, s.amplitude,
                             float(dx), float(dy), s.duration_s * 1e3, s.peak_velocity,
                             s.peak_time_frac, s.pso_after, ov))
-    # classify: small ones shortly after a large one, in its direction, are corrective
+    # classify: a saccade shortly after a larger one (at least twice its size), in
+    # its direction, corrects it; other saccades under SMALL_DEG are microsaccades
     for i, s in enumerate(out):
-        if s.amp >= SMALL_DEG:
-            continue
-        s.kind = "micro"
-        j = i - 1
-        if j >= 0 and out[j].rec == s.rec and out[j].amp >= SMALL_DEG and \
-                s.t0 - out[j].t1 < CORRECTIVE_WINDOW_S:
-            p = out[j]
+        p = out[i - 1] if i > 0 else None
+        if p is not None and p.rec == s.rec and s.t0 - p.t1 < CORRECTIVE_WINDOW_S \
+                and s.amp <= 0.5 * p.amp and p.kind == "primary":
             cos = (s.dx * p.dx + s.dy * p.dy) / max(s.amp * p.amp, 1e-12)
             if cos > 0.5:
                 s.kind = "corrective"
+                continue
+        if s.amp < SMALL_DEG:
+            s.kind = "micro"
     return out
 
 
@@ -341,7 +342,7 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
         if len(gaps) >= 5:
             est.set("corrective.probability", len(gaps) / len(big),
                     math.sqrt(len(gaps) * (1 - len(gaps) / len(big))) / len(big), len(big),
-                    "share of saccades over 3 deg followed by a corrective one")
+                    "share of primary saccades over 3 deg followed by a corrective one")
             g = np.array(gains)
             v, se = _boot(g, lambda a: float(np.mean(a.astype(float))), rng)
             est.set("corrective.gain_mean", v, se, g.size, "primary / (primary + corrective)")
