@@ -1,6 +1,11 @@
 """The `human` preset (or any preset) against lookAtPoint_EL: summary table and C2ST.
 
     python bench/validate_human.py [--preset human] [--data ../shared/data/lookAtPoint_EL]
+    python bench/validate_human.py --per-subject
+
+With --per-subject, each real recording is fitted on its own (eyeviewer fit, over
+the preset) and resynthesised: one synthetic person per real one, as a user who
+fits their participants would do.
 
 Simulates as many recordings as the real set holds (five, 81 s each, seeds 1-5, at
 1000 Hz), measures both with eyeviewer.analysis (the same code for both), prints
@@ -57,20 +62,36 @@ def main() -> None:
                                           / "lookAtPoint_EL"))
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--duration", type=float, default=81.0)
+    ap.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    ap.add_argument("--per-subject", action="store_true",
+                    help="fit each recording on its own and resynthesise it")
     args = ap.parse_args()
     t0 = time.perf_counter()
     real = lookatpoint_set(args.data)
     params = load_preset(args.preset)
-    synth = [Labelled.from_recording(simulate(args.duration, seed=s, params=params))
-             for s in range(1, args.seeds + 1)]
+    if args.per_subject:
+        from eyeviewer.fit import fit
+        synth = [Labelled.from_recording(simulate(float(r.t[-1] - r.t[0]), seed=i + 1,
+                                                  params=fit([r], params).params))
+                 for i, r in enumerate(real)]
+        args.preset += ", fitted per subject"
+    else:
+        synth = [Labelled.from_recording(simulate(args.duration, seed=s, params=params))
+                 for s in range(1, args.seeds + 1)]
     sr, ss = summary(real), summary(synth)
     print(f"preset {args.preset}: {args.seeds} x {args.duration:g} s against "
           f"{len(real)} lookAtPoint_EL recordings")
-    print(f"{'statistic':46s} {'real':>9s} {'model':>9s} {'diff':>7s}")
+    if args.markdown:
+        print("| statistic | real | model | difference |\n|---|---|---|---|")
+    else:
+        print(f"{'statistic':50s} {'real':>9s} {'model':>9s} {'diff':>7s}")
     for key, name in ROWS:
         a, b = sr[key], ss[key]
         rel = (b - a) / abs(a) * 100 if a else float("nan")
-        print(f"{name:46s} {a:9.4g} {b:9.4g} {rel:+6.0f}%")
+        if args.markdown:
+            print(f"| {name} | {a:.4g} | {b:.4g} | {rel:+.0f} % |")
+        else:
+            print(f"{name:50s} {a:9.4g} {b:9.4g} {rel:+6.0f}%")
     res = compare(real, synth)
     for k, r in res.items():
         print(f"C2ST accuracy, {k:9s}: {r}")

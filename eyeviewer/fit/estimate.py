@@ -144,6 +144,16 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
     else:
         est.set("sampling.clock", "chapter", None, dts.size, "irregular intervals")
         est.set("sampling.period_sd_ms", jit * 1e3, None, dts.size, "SD of the intervals")
+    # ----- resolution: the step the reported gaze is rounded to (the smallest common
+    # step of the sample-to-sample differences, if they all lie on one grid)
+    diffs = np.concatenate([np.abs(np.diff(r.x[np.isfinite(r.x)])) for r in recs])
+    diffs = diffs[(diffs > 1e-9) & (diffs < 0.5)]
+    if diffs.size > 1000:
+        step = float(np.percentile(diffs, 0.5))
+        k = diffs / step
+        if step > 1e-5 and np.mean(np.abs(k - np.round(k)) < 0.05) > 0.95:
+            est.set("tracker.resolution_deg", float(np.median(diffs[np.round(k) == 1])), None,
+                    diffs.size, "the step all sample-to-sample differences are multiples of")
     sacs = _collect(recs)
     prim = [s for s in sacs if s.kind == "primary"]
     micro = [s for s in sacs if s.kind == "micro"]
@@ -404,10 +414,10 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
                 "von Mises kappa from E cos 2 theta = I2 / I0")
         xs = np.concatenate([r.x[np.isfinite(r.x)] for r in recs])
         ys = np.concatenate([r.y[np.isfinite(r.y)] for r in recs])
-        est.set("freeview.extent_x_deg", float(np.percentile(np.abs(xs), 99)), None, xs.size,
-                "99th percentile of |x|")
-        est.set("freeview.extent_y_deg", float(np.percentile(np.abs(ys), 99)), None, ys.size,
-                "99th percentile of |y|")
+        est.set("freeview.extent_x_deg", float(np.percentile(np.abs(xs), 99.9)), None,
+                xs.size, "99.9th percentile of |x|")
+        est.set("freeview.extent_y_deg", float(np.percentile(np.abs(ys), 99.9)), None,
+                ys.size, "99.9th percentile of |y|")
         est.values["freeview.enabled"] = Estimate(True, None, len(prim), "free viewing source")
     # ----- blinks and data loss
     bl, loss = [], []
@@ -451,7 +461,7 @@ CALIBRATED = (
     ("fixation.mean_s", "large_sac_per_min", "mul", -1.0),
     # measured amplitudes include the PSO's overshoot and screen-edge redraws
     ("microsaccade.amplitude_median_deg", "small_sac_amp_median", "mul", 1.0),
-    ("freeview.amplitude_median_deg", "large_sac_amp_median", "mul", 1.0),
+    ("freeview.amplitude_median_deg", "large_sac_amp_median", "mul", 0.5),
     # the PSO's swing back sets its size
     ("pso.overshoot_deg", "after_back_deg", "mul", 1.0),
 )
@@ -477,11 +487,14 @@ def _calibrate(params: Params, recs: list[Labelled], est: Estimates, rounds: int
             cur = est.values[dotted].value
             new = cur + (t - g) if how == "add" else cur * (t / g) ** power
             changes[dotted] = new
-        trial = _apply(params, changes, Estimates())
+        refused = Estimates()
+        trial = _apply(params, changes, refused)
         for dotted, v in changes.items():
-            group, name = dotted.split(".")
-            if getattr(getattr(trial, group), name) == v:
-                e = est.values[dotted]
+            e = est.values[dotted]
+            if dotted in refused.kept:
+                if "calibration stopped" not in e.how:
+                    e.how += f"; calibration stopped: {refused.kept[dotted]}"
+            else:
                 e.value = v
         params = trial
     for dotted, stat, _, _ in todo:

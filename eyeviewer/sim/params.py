@@ -233,6 +233,9 @@ class TrackerParams(_Group):
                            "s a unit Ornstein-Uhlenbeck process (trackers are noisier in some "
                            "gaze directions and moments than others)")
     level_tau_s: float = _num(2.0, 0.01, 100.0, "s", "relaxation time of the noise level")
+    resolution_deg: float = _num(0.0, 0.0, 1.0, "deg",
+                                 "reported gaze is rounded to this step (EyeLink: 0.1 px); "
+                                 "0: not rounded")
     dropout_rate_per_min: float = _num(0.0, 0.0, 600.0, "1/min",
                                        "random data loss besides blinks: events per minute")
     dropout_median_ms: float = _num(20.0, 1.0, 5000.0, "ms",

@@ -427,6 +427,10 @@ class Simulator:
             yt = y + sd * z[:, 1]
         else:
             xt, yt = x.copy(), y.copy()
+        if tr.resolution_deg > 0:
+            q = tr.resolution_deg
+            xt = np.round(xt / q) * q
+            yt = np.round(yt / q) * q
         pt = pupil.copy()
         b = p.blink
         if b.artefact_down_deg > 0 or b.artefact_nasal_deg > 0:
