@@ -278,6 +278,9 @@ class PsoParams(_Group):
     freq_hz: float = _num(25.0, 5.0, 100.0, "Hz", "oscillation frequency")
     damping: float = _num(0.4, 0.0, 1.0, "", "damping ratio zeta of the oscillation")
     duration_ms: float = _num(20.0, 2.0, 200.0, "ms", "length of the labelled PSO")
+    tail_ms: float = _num(0.0, 0.0, 500.0, "ms",
+                          "the oscillation goes on this long into the fixation, faded out "
+                          "smoothly (0: faded out within the PSO)")
 
 
 @dataclass(frozen=True)

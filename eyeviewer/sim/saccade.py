@@ -80,17 +80,24 @@ def saturating_duration_s(amplitude_deg: float, vmax_deg_s: float, c_deg: float,
 
 
 def pso_response(tau_s: NDArray[np.float64], freq_hz: float | NDArray[np.float64],
-                 zeta: float | NDArray[np.float64], length_s: float | NDArray[np.float64]
-                 ) -> NDArray[np.float64]:
+                 zeta: float | NDArray[np.float64], length_s: float | NDArray[np.float64],
+                 tail_s: float | NDArray[np.float64] = 0.0) -> NDArray[np.float64]:
     """The PSO's share of its overshoot left at ``tau_s`` after the saccade ended.
 
     A damped oscillator released at rest from the overshoot,
     ``e^(-zeta w t) (cos(w_d t) + zeta w / w_d sin(w_d t))``, faded out over the
     PSO's length by ``1 - H(t / length)`` so that it meets the fixation with no
     jump in position or velocity (1 at ``tau = 0`` with zero velocity, 0 at the end).
+    With a ``tail_s``, the oscillation runs on unfaded through the PSO and is faded
+    out over the ``tail_s`` after it instead (``1 - H((t - length) / tail)``).
     """
     w = 2.0 * np.pi * np.asarray(freq_hz)
     zeta = np.asarray(zeta)
     wd = w * np.sqrt(np.maximum(1.0 - zeta * zeta, 1e-6))
     osc = np.exp(-zeta * w * tau_s) * (np.cos(wd * tau_s) + zeta * w / wd * np.sin(wd * tau_s))
-    return osc * (1.0 - quintic(tau_s / length_s))
+    tail = np.asarray(tail_s)
+    if np.all(tail <= 0):
+        return osc * (1.0 - quintic(tau_s / length_s))
+    fade = np.where(tail > 0, 1.0 - quintic((tau_s - length_s) / np.where(tail > 0, tail, 1.0)),
+                    1.0 - quintic(tau_s / length_s))
+    return osc * fade

@@ -355,9 +355,17 @@ class Simulator:
             pso = label == PSO
             if pso.any():
                 tau = (t[pso] - t0[pso]) / NS
-                r = 1.0 - pso_response(tau, pa[pso], pb[pso], dur[pso] / NS)
+                tail = col("tail")
+                r = 1.0 - pso_response(tau, pa[pso], pb[pso], dur[pso] / NS, tail[pso] / NS)
                 x[pso] += r * dx1[pso]
                 y[pso] += r * dy1[pso]
+            ft = (label == FIX) & (pa > 0)
+            if ft.any():     # a fixation carrying the rest of its PSO
+                tail = col("tail")
+                tau = (t[ft] - t0[ft] + dur[ft]) / NS
+                r = pso_response(tau, pa[ft], pb[ft], dur[ft] / NS, tail[ft] / NS)
+                x[ft] += r * dx1[ft]
+                y[ft] += r * dy1[ft]
         gi = NoiseProcess.grid_index(t, self._jx.fs_hz)
         if p.drift.enabled:
             fix = label == FIX

@@ -9,7 +9,10 @@ movement between grid-aligned times ``t0 < t1`` (int64 ns):
   or the skewed beta profile ``I_u(pa, pb)``; with a PSO to follow, ``(x1, y1)``
   is the overshoot point;
 * ``PSO`` swings from the overshoot ``(x0, y0)`` back to the landing point
-  ``(x1, y1)`` (``pa`` its frequency, ``pb`` its damping ratio).
+  ``(x1, y1)`` (``pa`` its frequency, ``pb`` its damping ratio, ``tail`` how long
+  the oscillation goes on into the fixation after it).  Such a fixation carries
+  the rest: its ``pa, pb, dur, tail`` are the PSO's and ``(x1, y1) - (x0, y0)``
+  its overshoot.
 
 A *fixation episode* is the time spent on one look point: it ends at
 ``episode_end`` (drawn from the fixation model), and microsaccades cut it into
@@ -54,7 +57,7 @@ class Segments:
     DTYPES: dict[str, type] = {
         "t0": np.int64, "t1": np.int64, "kind": np.int8, "sub": np.int8,
         "x0": float, "y0": float, "x1": float, "y1": float, "tx": float, "ty": float,
-        "dur": float, "pa": float, "pb": float, "dx": float, "dy": float}
+        "dur": float, "pa": float, "pb": float, "dx": float, "dy": float, "tail": float}
 
     def __init__(self, dtypes: dict[str, type] | None = None) -> None:
         self._dtype = np.dtype(list((dtypes or self.DTYPES).items()))
@@ -164,8 +167,15 @@ class Timeline:
             self._episode_end = start_ns + self._grid(dur)
 
     def _fix_end_position(self) -> tuple[float, float]:
-        """Where the eye is at the end of the last (FIX) segment, drift included."""
+        """Where the eye is at the end of the last (FIX) segment, drift and PSO tail included."""
         x, y = self.seg.last("x0"), self.seg.last("y0")
+        if self.seg.last("pa") > 0:
+            from .saccade import pso_response
+            tau = (self.seg.last("t1") - self.seg.last("t0") + self.seg.last("dur")) / NS
+            r = float(pso_response(np.array(tau), self.seg.last("pa"), self.seg.last("pb"),
+                                   self.seg.last("dur") / NS, self.seg.last("tail") / NS))
+            x += r * (self.seg.last("x1") - x)
+            y += r * (self.seg.last("y1") - y)
         if self.params.drift.enabled:
             ex, ey = self._drift(int(self.seg.last("t1")))
             x += ex - self.seg.last("dx")
@@ -220,9 +230,17 @@ class Timeline:
                 seg.append(t0=t1, t1=t1 + self._grid(p.duration_ms * 1e-3), kind=PSO,
                            sub=seg.last("sub"), x0=seg.last("x1"), y0=seg.last("y1"), x1=lx,
                            y1=ly, tx=seg.last("tx"), ty=seg.last("ty"),
-                           dur=p.duration_ms * 1e6, pa=p.freq_hz, pb=p.damping)
+                           dur=p.duration_ms * 1e6, pa=p.freq_hz, pb=p.damping,
+                           tail=p.tail_ms * 1e6)
             else:
+                prev = dict(seg._last) if kind == PSO and seg.last("tail") > 0 else None
                 self._land(t1, seg.last("x1"), seg.last("y1"))
+                if prev is not None and seg.last("kind") == FIX and seg.last("t0") == t1:
+                    # the fixation carries the rest of the oscillation (see module doc)
+                    for k in ("pa", "pb", "dur", "tail"):
+                        seg.set_last(k, prev[k])
+                    seg.set_last("x1", seg.last("x0") + prev["x0"] - prev["x1"])
+                    seg.set_last("y1", seg.last("y0") + prev["y0"] - prev["y1"])
 
     def _land(self, t: int, x: float, y: float) -> None:
         """The movement in progress is over: start what follows it."""

@@ -288,3 +288,19 @@ def test_combinations_that_cannot_work_are_refused(changes, needle):
     with pytest.raises(ParamError, match=None) as e:
         Params().replace(**changes)
     assert needle in str(e.value)
+
+
+def test_pso_tail_runs_into_the_fixation_without_a_jump_and_dies_out():
+    p = quiet(**DENSE, **{"pso.enabled": True, "pso.probability": 1.0, "pso.tail_ms": 30.0,
+                          "pso.damping": 0.1})
+    rec = simulate(0.9, params=p, source=_jumps(10.0, 1), seed=2)
+    c = rec.to_columns()
+    t, x, lab = c["timestamp"], c["x_clean"], c["label"]
+    end = int(np.flatnonzero(lab == "pso")[-1])          # last PSO sample
+    step = np.abs(np.diff(x))
+    assert step[end - 3:end + 3].max() < 2e-2 * 1e-4 * 2 * np.pi * 40 * 10   # no jump at the seam
+    after = (t > t[end]) & (t < t[end] + 0.02)
+    assert np.ptp(x[after]) > 0.01                        # the fixation still oscillates
+    late = t > t[end] + 0.031
+    assert np.allclose(x[late], x[late][0], atol=1e-12)    # and is still after the tail
+    assert x[late][0] == pytest.approx(10.0, abs=1e-9)    # on the landing point
