@@ -17,15 +17,19 @@ LOOKATPOINT_SUBJECTS = (1, 2, 4, 5, 6)
 def load_lookatpoint(path: str | Path) -> Labelled:
     """One lookAtPoint_EL recording (Zemblys et al. 2018; MIT): +y flipped to up."""
     d = np.load(Path(path))
+    need = ("t", "x", "y", "status", "evt")
+    if d.dtype.names is None or any(n not in d.dtype.names for n in need):
+        raise ValueError("fields " + ", ".join(need) + " are needed")
     lut = np.full(256, OTHER, dtype=np.int8)
     for k, v in _LOOKATPOINT.items():
         lut[k] = v
     x = d["x"].astype(np.float64)
     y = -d["y"].astype(np.float64)
-    lost = ~d["status"] | ~np.isfinite(x) | ~np.isfinite(y)
+    lost = ~d["status"].astype(bool) | ~np.isfinite(x) | ~np.isfinite(y)
     x[lost] = np.nan
     y[lost] = np.nan
-    return Labelled(d["t"].astype(np.float64), x, y, lut[d["evt"]])
+    return Labelled(d["t"].astype(np.float64), x, y,
+                    lut[np.clip(d["evt"].astype(np.int64), 0, 255)])
 
 
 def lookatpoint_set(folder: str | Path) -> list[Labelled]:

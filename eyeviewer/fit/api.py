@@ -113,7 +113,11 @@ def fit(recordings: Sequence[Any], base: Params | str | None = "human", *,
     for i, d in enumerate(dets):
         if d is not None:
             recs[i], dets[i] = segment(recs[i])
-    params, est = estimate(recs, base, seed)
+    try:
+        params, est = estimate(recs, base, seed)
+    except (ValueError, ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError) as e:
+        # degenerate data an estimator cannot handle: one line, not a traceback
+        raise FitError(f"cannot fit these recordings ({type(e).__name__}: {e})") from None
     if strict and est.kept:
         k, why = sorted(est.kept.items())[0]
         raise FitError(f"--strict: {len(est.kept)} parameter(s) kept at the base, e.g. {k} "

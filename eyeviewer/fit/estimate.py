@@ -135,7 +135,11 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
     period = float(np.median(dts))
     est.set("sampling.rate_hz", float(round(1.0 / period, 6)), None, dts.size,
             "1 / median sample interval")
-    jit = float(np.std(dts - period))
+    # gaps in the timestamps are data losses (fitted below), not clock jitter
+    dts = dts[dts < 1.5 * period]
+    jit = float(1.4826 * np.median(np.abs(dts - period))) if dts.size else 0.0
+    if jit == 0.0 and dts.size:
+        jit = float(np.std(dts - period))
     if jit < 0.05 * period:
         est.set("sampling.clock", "grid", None, dts.size,
                 f"intervals steady (SD {jit * 1e3:.3g} ms): a jittered grid")
@@ -159,8 +163,8 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
     micro = [s for s in sacs if s.kind == "micro"]
     corr = [s for s in sacs if s.kind == "corrective"]
     # ----- main sequence and profile
-    if len(sacs) >= MIN_SACCADES:
-        ms = np.array([(s.amp, s.dur_ms) for s in sacs if 0.3 <= s.amp <= 40])
+    ms = np.array([(s.amp, s.dur_ms) for s in sacs if 0.3 <= s.amp <= 40]).reshape(-1, 2)
+    if len(ms) >= MIN_SACCADES:
 
         def slope(a: np.ndarray) -> float:
             a = np.stack(a) if a.dtype == object else a
@@ -209,7 +213,7 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
                     f"peak factor Vpeak D / A = {m:.2f} (median of saccades over 3 deg)")
     else:
         for k in ("saccade.d_ms_per_deg", "saccade.d0_ms", "saccade.peak_time_large"):
-            est.keep(k, f"{len(sacs)} saccades (need {MIN_SACCADES})")
+            est.keep(k, f"{len(ms)} saccades of 0.3 to 40 deg (need {MIN_SACCADES})")
     # ----- PSOs
     if len(sacs) >= MIN_SACCADES:
         flags = np.array([s.pso_len > 0 for s in sacs], dtype=float)
@@ -303,11 +307,13 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
             r = recs[k]
             d = np.hypot(np.diff(r.x[a:b]), np.diff(r.y[a:b]))
             d = d[np.isfinite(d)]
-            if d.size > 20:
+            if d.size > 20 and np.mean(d * d) > 0:
                 per.append(math.log(math.sqrt(np.mean(d * d))))
                 nn.append(d.size)
         if len(per) >= 10:
-            extra = float(np.var(per) - np.mean(1.0 / (2.0 * np.array(nn))))
+            # sampling variance of the log of a 2-D RMS of n differenced white steps:
+            # (1 + 2 rho^2) / (4 n), rho = -1/2 the increments' lag-1 correlation
+            extra = float(np.var(per) - np.mean(1.5 / (4.0 * np.array(nn))))
             est.set("tracker.level_sd", math.sqrt(max(extra, 0.0)), None, len(per),
                     "SD of log RMS-S2S across fixations beyond sampling error")
         est.keep("drift.tau_s", "fixations too short to see the walk relax")
@@ -330,7 +336,8 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
         gaps = []
         for i, s_ in enumerate(sacs):
             if s_.kind == "micro" and i > 0 and sacs[i - 1].rec == s_.rec:
-                gaps.append(s_.t0 - sacs[i - 1].t1)
+                p_ = sacs[i - 1]     # the refractory time runs from the end of its PSO
+                gaps.append(s_.t0 - p_.t1 - p_.pso_len / recs[p_.rec].rate_hz)
         if len(gaps) >= 10:
             mi = float(np.percentile(gaps, 5))
             mi = min(mi, 0.9 / est.values["microsaccade.rate_hz"].value)

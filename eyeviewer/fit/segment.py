@@ -58,14 +58,20 @@ def segment(rec: Labelled) -> tuple[Labelled, Detection]:
     fast = ok & (sp > onset)
     min_len = max(2, int(round(0.006 * fs)))
     after = int(round(0.04 * fs))
+    skip_until = 0
     for a, b in _runs(fast):
-        if b - a < min_len or not (sp[a:b] > pt).any():
+        if a < skip_until or b - a < min_len or not (sp[a:b] > pt).any():
             continue
         lab[a:b] = SAC
-        tail = fast[b:b + after]
-        if tail.any():
-            end = b + int(np.flatnonzero(tail)[-1]) + 1
-            lab[b:end] = np.where(lab[b:end] == SAC, SAC, PSO)
-        # a PSO of a saccade is never itself a saccade: skip the stretch
+        # the PSO: the re-accelerations within 40 ms that stay below the peak
+        # threshold (one above it is the next saccade, not a wobble)
+        end = b
+        for c, d in _runs(fast[b:b + after]):
+            if (sp[b + c:b + d] > pt).any():
+                break
+            end = b + d
+        if end > b:
+            lab[b:end] = PSO
+            skip_until = end
     lab[~np.isfinite(rec.x) | ~np.isfinite(rec.y)] = BLINK
     return Labelled(rec.t, rec.x, rec.y, lab), Detection(pt, onset)

@@ -70,7 +70,7 @@ def read_recording(path: str | Path, **geometry: Any) -> tuple[Labelled, bool]:
         from ..analysis.datasets import load_lookatpoint
         try:
             return load_lookatpoint(path), True
-        except (ValueError, KeyError, OSError) as e:
+        except (ValueError, KeyError, OSError, IndexError, TypeError) as e:
             raise RecordingError(f"{path}: not a lookAtPoint_EL .npy recording ({e})") from None
     try:
         tr = read_gaze(path, **geometry)

@@ -100,14 +100,26 @@ class NoiseProcess:
         """Number of grid values generated so far."""
         return self._base + self._len
 
-    def set_filter(self, sos: NDArray[np.float64] | None) -> None:
-        """Use ``sos`` for all grid values not generated yet."""
+    def set_filter(self, sos: NDArray[np.float64] | None, from_ns: int | None = None) -> None:
+        """Use ``sos`` for the grid values after time ``from_ns`` (default: those not
+        generated yet).  Values generated ahead of ``from_ns`` are filtered again from
+        the same white noise (the stream's draws do not change); the new filter's
+        state is warmed up on the ``settle`` white values before."""
         self._sos = sos
+        start = self._len
+        if from_ns is not None:
+            i = int(self.grid_index(np.array([from_ns]), self.fs_hz)[0]) + 1 - self._base
+            start = min(max(i, 0), self._len)
         if sos is None:
             self._zi = None
+            self._y[start:self._len] = self._w[start:self._len]
             return
-        lo = max(0, self._len - self._history)
-        self._zi = steady_state_zi(sos, self._w[lo:self._len])
+        lo = max(0, start - self._history)
+        zi = steady_state_zi(sos, self._w[lo:start])
+        if start < self._len:
+            y, zi = ss.sosfilt(sos, self._w[start:self._len], zi=zi)
+            self._y[start:self._len] = y
+        self._zi = zi
 
     def _ensure(self, n: int) -> None:
         """Generate grid values up to index ``n`` (exclusive)."""

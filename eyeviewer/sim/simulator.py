@@ -258,19 +258,20 @@ class Simulator:
         jkeys = ("alpha", "f0_hz", "f_lo_hz", "f_hi_hz")
         if any(getattr(params.jitter, k) != getattr(old.jitter, k) for k in jkeys):
             sos = _jitter_filter(params)[0]
-            self._jx.set_filter(sos)
-            self._jy.set_filter(sos)
+            self._jx.set_filter(sos, self._t_ns)
+            self._jy.set_filter(sos, self._t_ns)
         if (params.pupil.alpha, params.pupil.f0_hz) != (old.pupil.alpha, old.pupil.f0_hz):
-            self._pupil.set_filter(_pupil_filter(params)[0])
+            self._pupil.set_filter(_pupil_filter(params)[0], self._t_ns)
         if params.drift != old.drift:
             sos = _drift_filter(params)[0]
-            self._dx.set_filter(sos)
-            self._dy.set_filter(sos)
+            self._dx.set_filter(sos, self._t_ns)
+            self._dy.set_filter(sos, self._t_ns)
         if params.tremor != old.tremor:
             sos = _tremor_filter(params)[0]
-            self._tx.set_filter(sos)
-            self._ty.set_filter(sos)
-        if params.sampling.clock == "grid" and params.sampling != old.sampling:
+            self._tx.set_filter(sos, self._t_ns)
+            self._ty.set_filter(sos, self._t_ns)
+        if params.sampling.clock == "grid" and (params.sampling.rate_hz, params.sampling.clock) != (
+                old.sampling.rate_hz, old.sampling.clock):
             # the grid is k / F from t = 0: continue at the first grid point not yet passed
             self._next_k = int(math.ceil(self._next_sample_ns * params.sampling.rate_hz / NS))
         if (params.tracker.noise, params.tracker.rms_s2s_deg, params.tracker.std_deg) != (
@@ -416,11 +417,10 @@ class Simulator:
         if tr.enabled and tr.noise == "coloured" and tr.std_deg > 0:
             if self._colour_sos is None:
                 sos, settle = coloured_filter(tr.rms_s2s_deg, tr.std_deg)
-                if self._colour_zi is None:
-                    warm = self._rng["tracker_colour"].standard_normal((settle, 2))
-                    zi = np.stack([steady_state_zi(sos, warm[:, k]) for k in range(2)], axis=-1)
-                else:   # the filter changed: keep its state's scale
-                    zi = self._colour_zi
+                # started (or changed): warmed up to its stationary state on the
+                # warm-up stream, so a new level or colour applies without a transient
+                warm = self._rng["tracker_colour"].standard_normal((settle, 2))
+                zi = np.stack([steady_state_zi(sos, warm[:, k]) for k in range(2)], axis=-1)
                 self._colour_sos, self._colour_zi = sos, zi
             zt = np.ascontiguousarray(z.T)          # filtering along the last axis is faster
             e, zi = sosfilt(self._colour_sos, zt, axis=-1,

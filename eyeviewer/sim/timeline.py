@@ -136,7 +136,9 @@ class Timeline:
         if episode_end is None or (episode_end == OPEN and not latency):
             self._plan_after_fixation(t0, own_duration=lp.duration_s)
         else:
-            self._episode_end = episode_end
+            # a microsaccade (with its PSO) may run past the episode's planned end:
+            # the episode then ends one step after it has landed
+            self._episode_end = max(episode_end, t0 + self._grid(0.0))
         self._micro_at = OPEN
         m = self.params.microsaccade
         if m.enabled and not latency:

@@ -131,3 +131,21 @@ def test_report_is_self_contained(fitted, tmp_path):
     assert "Classifier two-sample test" in text
     s = fitted.save(tmp_path / "p.toml")
     assert load_preset(s) == fitted.params
+
+
+def test_recordings_the_fit_cannot_use_are_one_line_errors(tmp_path):
+    """Regression (review): tiny saccades only, and a .npy of another layout."""
+    np.save(tmp_path / "bad.npy", np.arange(10))
+    with pytest.raises(FitError, match="not a lookAtPoint_EL"):
+        fit([tmp_path / "bad.npy"])
+    n = 30000
+    t = np.arange(n) / 1000.0
+    x = np.zeros(n)
+    lab = np.array(["fixation"] * n, dtype=object)
+    for k in range(40):                      # 40 saccades of 0.1 deg
+        a = 500 + 700 * k
+        x[a:] += 0.1 * np.clip(np.arange(n - a) / 10, 0, 1)
+        lab[a:a + 10] = "saccade"
+    p = _csv(tmp_path / "tiny.csv", t, x, np.zeros(n), list(lab))
+    res = fit([p])
+    assert "saccade.d_ms_per_deg" in res.estimates.kept

@@ -304,3 +304,50 @@ def test_pso_tail_runs_into_the_fixation_without_a_jump_and_dies_out():
     late = t > t[end] + 0.031
     assert np.allclose(x[late], x[late][0], atol=1e-12)    # and is still after the tail
     assert x[late][0] == pytest.approx(10.0, abs=1e-9)    # on the landing point
+
+
+def test_long_microsaccades_never_run_the_timeline_backwards():
+    """Regression (review): a microsaccade plus its PSO may outlast the episode."""
+    for ch in ({"microsaccade.enabled": True, "pso.enabled": True, "saccade.d0_ms": 45.0,
+                "microsaccade.rate_hz": 3.0},
+               {"microsaccade.enabled": True, "microsaccade.amplitude_median_deg": 2.0,
+                "microsaccade.amplitude_sd": 1.0, "microsaccade.rate_hz": 5.0}):
+        sim = Simulator(Params().replace(**ch), seed=1)
+        sim.advance(120.0)
+        seg = sim.timeline
+        assert np.all(seg["t1"] > seg["t0"]) and np.all(np.diff(seg["t0"]) > 0)
+        assert np.all(np.diff(sim.pop_samples()["t_ns"]) > 0)
+
+
+def test_live_filter_change_applies_from_the_current_instant():
+    """The noise is generated ahead in blocks; a new alpha must not wait for the next block."""
+    a = Simulator(quiet(**{"jitter.enabled": True}), seed=3)
+    b = Simulator(quiet(**{"jitter.enabled": True}), seed=3)
+    a.advance(1.0)
+    b.advance(1.0)
+    b.set_params(b.params.replace(**{"jitter.alpha": 2.0}))
+    xa = [a.advance(0.01).x_deg for _ in range(20)]
+    xb = [b.advance(0.01).x_deg for _ in range(20)]
+    assert xa[0] != xb[0]
+
+
+def test_grid_clock_keeps_every_sample_across_a_live_change():
+    p = quiet(**{"sampling.clock": "grid", "sampling.rate_hz": 300.0,
+                 "sampling.jitter_ms": 0.1})
+    sim = Simulator(p, seed=1)
+    sim.advance(0.005)
+    sim.set_params(p.replace(**{"sampling.period_sd_ms": 0.3}))   # unused by the grid clock
+    sim.advance(0.05)
+    t = sim.pop_samples()["t_ns"] / 1e9
+    np.testing.assert_allclose(t, np.arange(t.size) / 300.0, atol=0.26 / 300.0)
+
+
+def test_coloured_noise_can_change_colour_live():
+    p = quiet(**{"tracker.enabled": True, "tracker.noise": "coloured",
+                 "tracker.rms_s2s_deg": 0.028285, "tracker.std_deg": 0.02})
+    sim = Simulator(p, seed=1)
+    sim.advance(1.0)
+    sim.set_params(p.replace(**{"tracker.rms_s2s_deg": 0.02}))   # 1 section -> 2 sections
+    sim.advance(1.0)
+    s = sim.pop_samples()
+    assert np.isfinite(s["x"]).all()
