@@ -142,7 +142,8 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
     ``small_sac_per_min`` and ``large_sac_per_min`` (below and above 1.5 deg),
     ``small_sac_amp_median``, ``large_sac_amp_median``; ``after_peak_speed`` and
     ``after_back_deg``: medians over saccades over 2 deg of the peak speed and of the
-    largest swing back in the 40 ms after them (:mod:`eyeviewer.analysis.c2st`).
+    largest swing back in the 40 ms after them (:mod:`eyeviewer.analysis.c2st`);
+    ``peak_factor``: median of peak velocity x duration / amplitude over 3 deg.
     ``rms_s2s_deg`` is the median over fixations of each one's RMS; ``std_deg``
     and ``disp_200ms_deg`` are medians over fixations and windows.
     """
@@ -219,6 +220,9 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         "blink_dur_median_ms": float(np.median(bl)) if bl else float("nan"),
         "min_interval_ms": min_dt * 1e3,
         "after_peak_speed": after_speed, "after_back_deg": after_back,
+        "peak_factor": float(np.median([s.peak_velocity * s.duration_s / s.amplitude
+                                        for s in sacs if s.amplitude > 3]))
+        if any(s.amplitude > 3 for s in sacs) else float("nan"),
         "small_sac_per_min": float(np.sum(amps < 1.5)) / dur_s * 60 if dur_s else float("nan"),
         "small_sac_amp_median": float(np.median(amps[amps < 1.5])) if (amps < 1.5).any()
         else float("nan"),

@@ -105,10 +105,12 @@ def test_segmentation_finds_the_true_saccades(synthetic):
     assert recall >= 0.9 and precision >= 0.9, (recall, precision, str(info))
 
 
-# The parameters bench/validate_fit.py recovers without bias (coverage >= 4 of 5 draws).
-# Not here, as measured there (README): microsaccade amplitude (+13 %), corrective gain
-# and latency, PSO overshoot exponent, peak time (intervals too narrow); pso.probability
-# came out 2.6 SE high with this fixture's seeds although covered in 5 of 5 draws there.
+# The parameters whose median bias bench/validate_fit.py measures under 5 % over ten
+# draws (README); their 95 % intervals are too narrow for some (d0: 4 of 10 covered),
+# so one draw is checked against a 3-SE band.  Not here, being biased there:
+# microsaccade amplitude, PSO overshoot and exponent, corrective gain and latency,
+# free-viewing amplitude; pso.probability came out 2.6 SE high with this fixture's
+# seeds although covered in 10 of 10 draws there.
 @pytest.mark.parametrize("dotted", ["saccade.d_ms_per_deg", "saccade.d0_ms",
                                     "saccade.duration_sd", "tracker.std_deg",
                                     "blink.rate_per_min", "fixation.mean_s",
