@@ -79,6 +79,8 @@ OPTIONS: dict[str, tuple[str, str, str]] = {
     "screen_m": ("screen_m", "size", "screen size WxH in metres (pixel data)"),
     "distance_m": ("distance_m", "float", "eye-screen distance in metres (pixel data)"),
     "loop": ("loop", "bool", "start over after the last fixation (default false: hold it)"),
+    "targeting": ("targeting", "bool", "add the model's targeting error to the recorded "
+                  "landing points (default false: they already hold the person's)"),
 }
 
 
@@ -377,6 +379,8 @@ class RecordedSource(SequenceSource):
         make new look points.
     units, time_unit, screen_px, screen_m, distance_m : how to read the file.
     loop : after the last fixation start over (default: hold the last one).
+    targeting : add the model's targeting error to the recorded points (default
+        false: they are where the person's eyes landed, their error included).
 
     Attributes
     ----------
@@ -392,7 +396,7 @@ class RecordedSource(SequenceSource):
                  merge_gap_s: float = 0.6, merge_distance_deg: float | None = None,
                  units: str = "auto", time_unit: str = "auto", screen_px: Any = None,
                  screen_m: Any = None, distance_m: float | None = None,
-                 loop: bool = False) -> None:
+                 loop: bool = False, targeting: bool = False) -> None:
         opts: dict[str, Any] = {}
         if isinstance(path, str):
             path, opts = _parse_spec(path)
@@ -401,7 +405,8 @@ class RecordedSource(SequenceSource):
                                   min_fixation_s=min_fixation_s, window_s=window_s,
                                   merge_gap_s=merge_gap_s, merge_distance_deg=merge_distance_deg,
                                   units=units, time_unit=time_unit, screen_px=screen_px,
-                                  screen_m=screen_m, distance_m=distance_m, loop=loop)
+                                  screen_m=screen_m, distance_m=distance_m, loop=loop,
+                                  targeting=targeting)
         kw.update(opts)
         self.path = Path(path)
         self.method = str(kw["method"])
@@ -437,6 +442,7 @@ class RecordedSource(SequenceSource):
                               + ", ".join(f"{k} = {v:g}" for k, v in thresholds.items()))
         points = [LookPoint(f.x_deg, f.y_deg, f.duration_s) for f in det.fixations]
         super().__init__(points, loop=bool(kw["loop"]))
+        self.exact = not bool(kw["targeting"])
 
 
 __all__ = ["RecordedSource", "GazeTrace", "read_gaze", "OPTIONS", "TIME_NAMES", "X_NAMES",

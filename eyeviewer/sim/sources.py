@@ -40,6 +40,9 @@ class LookPointSource:
 
     name: str = "source"
     interactive: bool = False
+    #: the look points are where a person's eyes landed (recorded): the model adds no
+    #: targeting error of its own to them
+    exact: bool = False
 
     def reset(self) -> None:
         """Return to the start of the sequence."""

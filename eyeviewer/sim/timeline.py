@@ -270,7 +270,7 @@ class Timeline:
         noise_ms = 0.0
         if s.stochastic:
             rng = self._rng["timeline"]
-            if theta > 0:
+            if theta > 0 and not self.source.exact:
                 landed = max(0.0, theta + s.targeting_error * theta * rng.standard_normal())
                 x1 = x0 + (tx - x0) * landed / theta
                 y1 = y0 + (ty - y0) * landed / theta

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from eyeviewer.io.gaze import write_gaze
-from eyeviewer.sim import CalibrationSource, Params, SourceError, make_source, simulate
+from eyeviewer.sim import CalibrationSource, Params, Simulator, SourceError, make_source, simulate
 from eyeviewer.sim.recorded import RecordedSource, read_gaze
 
 DUR = 60.0
@@ -210,3 +210,19 @@ def test_eyeviewer_csv_export_reads_back(recordings, tmp_path):
     pb = np.array([(p.x_deg, p.y_deg) for p in b.points])
     assert pa.shape == pb.shape
     np.testing.assert_allclose(pa, pb, rtol=0, atol=1e-6)
+
+
+def test_recorded_points_get_no_targeting_error_unless_asked(recordings):
+    """Recorded landing points already hold the person's targeting error (issue 11):
+    replayed with the stochastic model, the saccades land on them exactly; with
+    targeting=true the model's error is added (and the landings scatter)."""
+    rec, path = recordings["exact"]
+    p = Params().replace(**{"saccade.stochastic": True, "saccade.targeting_error": 0.1})
+    for spec, exact in ((f"recorded:{path}", True), (f"recorded:{path},targeting=true", False)):
+        sim = Simulator(p, seed=3, source=make_source(spec))
+        sim.advance(20.0)
+        seg = sim.timeline
+        sac = (seg["kind"] == 1) & (seg["sub"] == 0)
+        miss = np.hypot(seg["x1"][sac] - seg["tx"][sac], seg["y1"][sac] - seg["ty"][sac])
+        assert sac.sum() >= 5
+        assert (miss.max() < 1e-9) == exact, (spec, miss.max())
