@@ -121,7 +121,7 @@ def _collect(recs: list[Labelled]) -> list[_Sac]:
     return out
 
 
-def _lognormal_moments(x: np.ndarray) -> tuple[float, float]:
+def _moments(x: np.ndarray) -> tuple[float, float]:
     return float(np.mean(x)), float(np.std(x))
 
 
@@ -332,7 +332,6 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
         est.set("microsaccade.amplitude_sd", float(np.std(np.log(amps))), None, amps.size,
                 "SD of log amplitude")
         est.values["microsaccade.enabled"] = Estimate(True, None, len(micro), "present")
-        prev_end = {}
         gaps = []
         for i, s_ in enumerate(sacs):
             if s_.kind == "micro" and i > 0 and sacs[i - 1].rec == s_.rec:
@@ -343,7 +342,6 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
             mi = min(mi, 0.9 / est.values["microsaccade.rate_hz"].value)
             est.set("microsaccade.min_interval_s", max(mi, 0.0), None, len(gaps),
                     "5th percentile of the time from the saccade before (its PSO included)")
-        del prev_end
     else:
         est.keep("microsaccade.rate_hz", f"{len(micro)} microsaccades (need 10)")
     # ----- corrective saccades
@@ -364,7 +362,7 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
             v, se = _boot(g, lambda a: float(np.mean(a.astype(float))), rng)
             est.set("corrective.gain_mean", v, se, g.size, "primary / (primary + corrective)")
             est.set("corrective.gain_sd", float(np.std(g)), None, g.size, "SD of the gain")
-            mu, sd_ = _lognormal_moments(np.array(gaps))
+            mu, sd_ = _moments(np.array(gaps))
             est.set("corrective.latency_mean_ms", mu, sd_ / math.sqrt(len(gaps)), len(gaps),
                     "mean time from the end of the primary's PSO to the corrective")
             est.set("corrective.latency_sd_ms", sd_, None, len(gaps), "SD of that time")
@@ -436,7 +434,7 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
     if len(bl) >= 3:
         est.set("blink.rate_per_min", len(bl) / total_s * 60, math.sqrt(len(bl)) / total_s * 60,
                 len(bl), "blinks (losses of 50 ms or more) per minute")
-        mu, sd_ = _lognormal_moments(np.array(bl))
+        mu, sd_ = _moments(np.array(bl))
         est.set("blink.duration_family", "lognormal", None, len(bl), "right-skewed durations")
         est.set("blink.duration_mean_ms", mu, sd_ / math.sqrt(len(bl)), len(bl), "mean duration")
         est.set("blink.duration_sd_ms", max(sd_, 1.0), None, len(bl), "SD of the durations")

@@ -65,8 +65,7 @@ def duration_draw(rng: np.random.Generator, family: str, mean: float, sd: float,
             k = (mean / sd) ** 2
             x = rng.gamma(k, sd * sd / mean)
         elif family == "lognormal":
-            s2 = math.log1p((sd / mean) ** 2)
-            x = math.exp(math.log(mean) - 0.5 * s2 + math.sqrt(s2) * rng.standard_normal())
+            x = lognormal_mean_sd(rng, mean, sd)
         elif family == "exgauss":
             sig = math.sqrt(max(sd * sd - tau * tau, 0.0))
             x = (mean - tau) + sig * rng.standard_normal() + rng.exponential(tau) if tau > 0 \
@@ -81,3 +80,11 @@ def duration_draw(rng: np.random.Generator, family: str, mean: float, sd: float,
 def lognormal_median(rng: np.random.Generator, median: float, sd_log: float) -> float:
     """One lognormal draw given its median and SD in log units."""
     return float(median * math.exp(sd_log * rng.standard_normal()))
+
+
+def lognormal_mean_sd(rng: np.random.Generator, mean: float, sd: float) -> float:
+    """One lognormal draw with the given mean and SD (the mean itself if sd <= 0)."""
+    if sd <= 0:
+        return mean
+    s2 = math.log1p((sd / mean) ** 2)
+    return math.exp(math.log(mean) - 0.5 * s2 + math.sqrt(s2) * rng.standard_normal())

@@ -31,11 +31,11 @@ from typing import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from .distributions import duration_draw, lognormal_median
+from .distributions import duration_draw, lognormal_mean_sd, lognormal_median
 from .geometry import amplitude_deg_scalar as amplitude_deg
 from .params import Params
-from .saccade import (PEAK_VELOCITY_FACTOR, beta_peak_factor, saturating_duration_s,
-                      skew_shape)
+from .saccade import (PEAK_VELOCITY_FACTOR, beta_peak_factor, pso_response,
+                      saturating_duration_s, skew_shape)
 from .sources import LookPoint, LookPointSource
 
 NS = 1_000_000_000
@@ -172,7 +172,6 @@ class Timeline:
         """Where the eye is at the end of the last (FIX) segment, drift and PSO tail included."""
         x, y = self.seg.last("x0"), self.seg.last("y0")
         if self.seg.last("pa") > 0:
-            from .saccade import pso_response
             tau = (self.seg.last("t1") - self.seg.last("t0") + self.seg.last("dur")) / NS
             r = float(pso_response(np.array(tau), self.seg.last("pa"), self.seg.last("pb"),
                                    self.seg.last("dur") / NS, self.seg.last("tail") / NS))
@@ -344,10 +343,3 @@ class Timeline:
         self._after = after
         return True
 
-
-def lognormal_mean_sd(rng: np.random.Generator, mean: float, sd: float) -> float:
-    """One lognormal draw with the given mean and SD."""
-    if sd <= 0:
-        return mean
-    s2 = math.log1p((sd / mean) ** 2)
-    return math.exp(math.log(mean) - 0.5 * s2 + math.sqrt(s2) * rng.standard_normal())
