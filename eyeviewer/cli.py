@@ -296,8 +296,8 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog="example: eyeviewer fit rec1.tsv rec2.tsv --out me.toml "
                        "--report me.html")
     p.add_argument("recordings", nargs="+", metavar="RECORDING",
-                   help="BIDS physio (.tsv.gz), CSV/TSV with time, x, y [, label], or "
-                   "lookAtPoint_EL .npy")
+                   help="BIDS physio (.tsv.gz), CSV/TSV with time, x, y [, label], EyeLink "
+                   ".asc, or lookAtPoint_EL .npy")
     p.add_argument("--out", required=True, metavar="PRESET.toml", help="the fitted preset")
     p.add_argument("--report", metavar="REPORT.html", help="also write an HTML report")
     p.add_argument("--base", default="human", metavar="PRESET",

@@ -151,3 +151,24 @@ def test_recordings_the_fit_cannot_use_are_one_line_errors(tmp_path):
     p = _csv(tmp_path / "tiny.csv", t, x, np.zeros(n), list(lab))
     res = fit([p])
     assert "saccade.d_ms_per_deg" in res.estimates.kept
+
+
+def test_eyelink_asc_is_read_through_pymovements(tmp_path):
+    """An ASC file (eyeviewer's own, EyeLink-style) is read in pixels and converted with
+    its screen geometry: the gaze comes back to within the file's 0.1 px rounding."""
+    from eyeviewer.io.gaze import write_gaze
+    from eyeviewer.io.recordings import read_recording
+    rec = simulate(15.0, seed=4, params=load_preset("human"))
+    (path,) = [p for p in write_gaze(rec, tmp_path, fmt="asc") if p.suffix == ".asc"]
+    got, labelled = read_recording(path)
+    assert not labelled                                  # the fit segments it itself
+    want = rec.to_columns()["x_coordinate"]
+    ok = np.isfinite(want) & np.isfinite(got.x)
+    assert ok.mean() > 0.9
+    # 0.1 px of a 1920 px, 0.53 m screen at 0.6 m: 0.0026 deg at the centre
+    assert np.max(np.abs(got.x[ok] - want[ok])) < 0.003
+    bare = tmp_path / "bare.asc"
+    bare.write_text("\n".join(l for l in path.read_text().splitlines()
+                              if "EYEVIEWER_SCREEN" not in l) + "\n")
+    with pytest.raises(Exception, match="give the screen geometry"):
+        read_recording(bare)
