@@ -225,7 +225,9 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
             dur = np.array([s.pso_len / fs * 1e3 for s in withp])
             v, se = _boot(dur, lambda a: float(np.median(a.astype(float))), rng)
             est.set("pso.duration_ms", v, se, dur.size, "median PSO length")
-            la = np.log([s.amp for s in withp])
+            # the law is in the amplitude without the overshoot (the measured run ends
+            # at the overshoot's peak)
+            la = np.log([max(s.amp - s.overshoot, 0.05) for s in withp])
             lo = np.log([s.overshoot for s in withp])
             pairs = np.empty(len(withp), dtype=object)
             pairs[:] = list(np.stack([la, lo], axis=1))
