@@ -7,7 +7,7 @@ tracker noise, PSO overshoot, microsaccade amplitude), simulates `--recordings`
 recordings of `--duration` s (ground-truth labels), fits them together over the
 `human` preset, and checks whether each true value lies in the estimate's 95 %
 bootstrap interval.  Prints the coverage per parameter (target: 90 %), and the
-C2ST of simulate(P) against simulate(fit(simulate(P))) for the last draw.
+C2ST of simulate(P) against simulate(fit(simulate(P))) over the draws.
 """
 
 from __future__ import annotations
@@ -42,6 +42,8 @@ def main() -> None:
     hits = {k: 0 for k in KEYS}
     rel = {k: [] for k in KEYS}
     times = []
+    c2st_fix: list[float] = []
+    c2st_sac: list[float] = []
     for d in range(a.draws):
         p = human.replace(**{
             "saccade.d_ms_per_deg": float(rng.uniform(2.0, 3.0)),
@@ -54,6 +56,12 @@ def main() -> None:
         t0 = time.perf_counter()
         res = fit(recs, base=human)
         times.append(time.perf_counter() - t0)
+        synth = [Labelled.from_recording(simulate(a.duration, seed=50_000 + 100 * d + i,
+                                                  params=res.params))
+                 for i in range(a.recordings)]
+        c = compare(recs, synth)
+        c2st_fix.append(c["fixation"].accuracy)
+        c2st_sac.append(c["saccade"].accuracy)
         for k in KEYS:
             e = res.estimates.values.get(k)
             g, f = k.split(".")
@@ -69,11 +77,10 @@ def main() -> None:
     for k in KEYS:
         r = rel[k]
         print(f"{k:38s} {hits[k]:4d}/{a.draws:<4d} {np.median(r) * 100 if r else float('nan'):+17.1f}%")
-    synth = [Labelled.from_recording(simulate(a.duration, seed=50_000 + i, params=res.params))
-             for i in range(a.recordings)]
-    c = compare(recs, synth)
-    print(f"C2ST simulate(P) vs simulate(fit(simulate(P))), last draw: fixation "
-          f"{c['fixation']}, saccade {c['saccade']}")
+    print(f"C2ST simulate(P) vs simulate(fit(simulate(P))) over the draws: fixation windows "
+          f"median {np.median(c2st_fix):.3f} (range {min(c2st_fix):.3f} to {max(c2st_fix):.3f}), "
+          f"saccades median {np.median(c2st_sac):.3f} ({min(c2st_sac):.3f} to "
+          f"{max(c2st_sac):.3f}); target <= 0.55")
 
 
 if __name__ == "__main__":

@@ -107,10 +107,10 @@ def test_segmentation_finds_the_true_saccades(synthetic):
 
 # The parameters whose median bias bench/validate_fit.py measures under 5 % over ten
 # draws (README); their 95 % intervals are too narrow for some (d0: 4 of 10 covered),
-# so one draw is checked against a 3-SE band.  Not here, being biased there:
-# microsaccade amplitude, PSO overshoot and exponent, corrective gain and latency,
-# free-viewing amplitude; pso.probability came out 2.6 SE high with this fixture's
-# seeds although covered in 10 of 10 draws there.
+# so one draw is checked against a 3-SE band.  Not here: those biased there
+# (corrective gain and latency, free-viewing amplitude) or up to 9 % (microsaccade
+# amplitude, PSO overshoot and its exponent); pso.probability came out 2.6 SE high
+# with this fixture's seeds although covered in 10 of 10 draws there.
 @pytest.mark.parametrize("dotted", ["saccade.d_ms_per_deg", "saccade.d0_ms",
                                     "saccade.duration_sd", "tracker.std_deg",
                                     "blink.rate_per_min", "fixation.mean_s",
