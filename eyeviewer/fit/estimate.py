@@ -163,7 +163,10 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
     micro = [s for s in sacs if s.kind == "micro"]
     corr = [s for s in sacs if s.kind == "corrective"]
     # ----- main sequence and profile
-    ms = np.array([(s.amp, s.dur_ms) for s in sacs if 0.3 <= s.amp <= 40]).reshape(-1, 2)
+    # the model's main sequence is in the amplitude without the PSO's overshoot (the
+    # measured saccade ends at the overshoot's peak)
+    ms = np.array([(s.amp - (s.overshoot if s.overshoot > 0 else 0.0), s.dur_ms)
+                   for s in sacs if 0.3 <= s.amp <= 40]).reshape(-1, 2)
     if len(ms) >= MIN_SACCADES:
 
         def slope(a: np.ndarray) -> float:
