@@ -64,12 +64,16 @@ def fixation_features(rec: Labelled) -> NDArray[np.float64]:
     return np.array(rows, dtype=np.float64).reshape(-1, len(FIX_FEATURES))
 
 
-def saccade_features(rec: Labelled) -> NDArray[np.float64]:
-    """One row of :data:`SAC_FEATURES` per complete saccade (with 40 ms after it)."""
+def saccade_features(rec: Labelled, speed: NDArray[np.float64] | None = None
+                     ) -> NDArray[np.float64]:
+    """One row of :data:`SAC_FEATURES` per complete saccade (with 40 ms after it);
+    ``speed``: the recording's :func:`~eyeviewer.analysis.measure.velocity` speed, if
+    already computed."""
     fs = rec.rate_hz
     m = int(round(AFTER_S * fs))
-    vx, vy = velocity(rec)
-    speed = np.hypot(vx, vy)
+    if speed is None:
+        vx, vy = velocity(rec)
+        speed = np.hypot(vx, vy)
     rows = []
     for a, b, k in runs(rec.label):
         if k != SAC or b - a < 3 or b + m > rec.t.size:

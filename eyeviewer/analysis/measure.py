@@ -15,8 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-FIX, SAC, BLINK, PSO, OTHER = 0, 1, 2, 3, -1
-#: eyeviewer's label names to the codes above
+from ..sim.recording import LABELS
+from ..sim.timeline import BLINK, FIX, PSO, SAC
+
+OTHER = -1
+#: eyeviewer's label names to the codes above (the simulator's own label codes)
 CODES = {"fixation": FIX, "saccade": SAC, "blink": BLINK, "pso": PSO}
 
 
@@ -35,12 +38,10 @@ class Labelled:
     @classmethod
     def from_recording(cls, rec: object) -> "Labelled":
         """From an eyeviewer :class:`~eyeviewer.sim.Recording` (tracked gaze, true labels)."""
-        c = rec.to_columns()  # type: ignore[attr-defined]
-        lab = np.array([CODES.get(s, OTHER) for s in np.unique(c["label"])])
-        names = list(np.unique(c["label"]))
-        codes = lab[np.searchsorted(names, c["label"])]
-        return cls(np.asarray(c["timestamp"], float), np.asarray(c["x_coordinate"], float),
-                   np.asarray(c["y_coordinate"], float), codes.astype(np.int8))
+        smp = rec.samples  # type: ignore[attr-defined]
+        lut = np.array([CODES.get(name, OTHER) for name in LABELS], dtype=np.int8)
+        return cls(smp["t_ns"] / 1e9, np.asarray(smp["x"], float), np.asarray(smp["y"], float),
+                   lut[smp["label"]])
 
 
 def runs(label: NDArray[np.int8]) -> list[tuple[int, int, int]]:
@@ -148,6 +149,7 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
     and ``disp_200ms_deg`` are medians over fixations and windows.
     """
     fd, sacs, psos, s2s, std, disp, bl = [], [], [], [], [], [], []
+    speeds: list[NDArray[np.float64]] = []
     n_pso = n_total = 0
     dur_s = 0.0
     min_dt = np.inf
@@ -157,7 +159,10 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         min_dt = min(min_dt, float(np.min(np.diff(rec.t))))
         n_total += rec.t.size
         n_pso += int(np.sum(rec.label == PSO))
-        sacs += saccades(rec)
+        vx, vy = velocity(rec)
+        speed = np.hypot(vx, vy)
+        speeds.append(speed)
+        sacs += saccades(rec, speed)
         for a, b, k in runs(rec.label):
             if k == FIX:
                 fd.append((b - a) / fs * 1e3)
@@ -191,7 +196,7 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         gain = float(np.exp(lg))
     f, p = fixation_psd(recs)
     from .c2st import SAC_FEATURES, saccade_features
-    sf = np.vstack([saccade_features(r) for r in recs])
+    sf = np.vstack([saccade_features(r, sp) for r, sp in zip(recs, speeds)])
     sf = sf[sf[:, 0] > 2.0]
     after_speed = float(np.median(sf[:, SAC_FEATURES.index("after_peak_speed")])) if sf.size \
         else float("nan")

@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..analysis.measure import FIX, PSO, SAC, Labelled, fixation_psd, saccades, summary, velocity
+from ..analysis.measure import (FIX, PSO, SAC, Labelled, fixation_psd, runs, saccades, summary,
+                                velocity)
 
 if TYPE_CHECKING:
     from .api import FitResult
@@ -66,7 +67,7 @@ def figures(real: list[Labelled], synth: list[Labelled]) -> dict[str, str]:
     # fixation durations and amplitudes
     fig, ax = plt.subplots(1, 2, figsize=(9, 3.2))
     for name, recs, col in sets:
-        fd = [(b - a) / r.rate_hz * 1e3 for r in recs for a, b, k in _runs(r) if k == FIX]
+        fd = [(b - a) / r.rate_hz * 1e3 for r in recs for a, b, k in runs(r.label) if k == FIX]
         ax[0].hist(fd, bins=np.geomspace(10, 10000, 40), histtype="step", color=col, label=name,
                    density=True)
         am = [x.amplitude for r in recs for x in saccades(r)]
@@ -102,11 +103,6 @@ def figures(real: list[Labelled], synth: list[Labelled]) -> dict[str, str]:
     out["Traces"] = _png(fig)
     plt.close(fig)
     return out
-
-
-def _runs(r: Labelled) -> list[tuple[int, int, int]]:
-    from ..analysis.measure import runs
-    return runs(r.label)
 
 
 def write_report(result: "FitResult", path: Path, seed: int = 1) -> Path:

@@ -11,19 +11,27 @@ from .params import Params
 from .timeline import Segments
 
 
-class BlinkSchedule:
-    """Blinks: onsets at exponential gaps, durations from the blink model, fast closing.
+class _Schedule:
+    """Intervals generated forward from their own stream; ``rows`` holds them."""
 
-    Rows ``(t0, tc, t1)``: onset, end of closing, end (int64 ns on the h grid).
-    """
+    COLUMNS: tuple[str, ...] = ("t0", "t1")
 
     def __init__(self, params: Params, rng: np.random.Generator,
                  grid: Callable[..., int]) -> None:
         self.params = params
         self._rng = rng
         self._grid = grid
-        self.rows = Segments({"t0": np.int64, "tc": np.int64, "t1": np.int64})
+        self.rows = Segments({k: np.int64 for k in self.COLUMNS})
         self._cursor = 0
+
+
+class BlinkSchedule(_Schedule):
+    """Blinks: onsets at exponential gaps, durations from the blink model, fast closing.
+
+    Rows ``(t0, tc, t1)``: onset, end of closing, end (int64 ns on the h grid).
+    """
+
+    COLUMNS = ("t0", "tc", "t1")
 
     def extend(self, t_ns: int) -> None:
         b = self.params.blink
@@ -48,16 +56,8 @@ class BlinkSchedule:
             self._cursor = onset + total
 
 
-class LossSchedule:
+class LossSchedule(_Schedule):
     """Random data loss besides blinks: Poisson onsets, lognormal durations (SD 1 log unit)."""
-
-    def __init__(self, params: Params, rng: np.random.Generator,
-                 grid: Callable[..., int]) -> None:
-        self.params = params
-        self._rng = rng
-        self._grid = grid
-        self.rows = Segments({"t0": np.int64, "t1": np.int64})
-        self._cursor = 0
 
     def extend(self, t_ns: int) -> None:
         tr = self.params.tracker

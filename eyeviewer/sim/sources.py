@@ -144,7 +144,19 @@ class CalibrationSource(SequenceSource):
         super().__init__([LookPoint(0.0, 0.0)] + pts, loop=loop)
 
 
-class RandomSource(LookPointSource):
+class _FromCentre(LookPointSource):
+    """A source that starts at the centre and draws each point relative to the last."""
+
+    _last = (0.0, 0.0)
+
+    def reset(self) -> None:
+        self._last = (0.0, 0.0)
+
+    def _first(self, rng: np.random.Generator) -> LookPoint:
+        return LookPoint(0.0, 0.0)
+
+
+class RandomSource(_FromCentre):
     """Uniformly random look points in a rectangle: a plain stochastic scene."""
 
     name = "random"
@@ -153,13 +165,7 @@ class RandomSource(LookPointSource):
                  min_amplitude_deg: float = 1.0) -> None:
         self.extent_deg = (float(extent_deg[0]), float(extent_deg[1]))
         self.min_amplitude_deg = float(min_amplitude_deg)
-        self._last = (0.0, 0.0)
-
-    def reset(self) -> None:
-        self._last = (0.0, 0.0)
-
-    def _first(self, rng: np.random.Generator) -> LookPoint:
-        return LookPoint(0.0, 0.0)
+        self.reset()
 
     def _next(self, rng: np.random.Generator) -> LookPoint:
         ex, ey = self.extent_deg
@@ -172,7 +178,7 @@ class RandomSource(LookPointSource):
         return LookPoint(x, y)
 
 
-class FreeViewSource(LookPointSource):
+class FreeViewSource(_FromCentre):
     """Free viewing: each look point one saccade away, of gamma-distributed amplitude.
 
     Amplitudes follow a gamma law with the given median and shape (right-skewed,
@@ -188,13 +194,7 @@ class FreeViewSource(LookPointSource):
     def __init__(self, params: "FreeViewParams | None" = None) -> None:
         from .params import FreeViewParams
         self.p = params or FreeViewParams()
-        self._last = (0.0, 0.0)
-
-    def reset(self) -> None:
-        self._last = (0.0, 0.0)
-
-    def _first(self, rng: np.random.Generator) -> LookPoint:
-        return LookPoint(0.0, 0.0)
+        self.reset()
 
     def _next(self, rng: np.random.Generator) -> LookPoint:
         p = self.p
