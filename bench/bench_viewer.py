@@ -44,7 +44,7 @@ def main() -> int:
     from eyeviewer.app import state as st
     from eyeviewer.app.window import STAGES, close_window, draw_frame, open_window
     from eyeviewer.sim import Params
-    from eyeviewer.sim.sources import make_source
+    from eyeviewer.source_spec import make_source
 
     w, h = (int(v) for v in args.size.split("x"))
     app = st.make_app_state(Params(), make_source(args.source), seed=0,

@@ -13,7 +13,8 @@ from pathlib import Path
 from typing import Any, Callable, NoReturn, Sequence
 
 from .sim.params import ParamError, Params, field_info, in_range
-from .sim.sources import SOURCE_NAMES, LookPointSource, SourceError, make_source
+from .sim.sources import LookPointSource, SourceError
+from .source_spec import SOURCE_NAMES, make_source
 
 
 class CLIError(Exception):

@@ -24,7 +24,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..sim import EyeState, InteractiveSource, LookPointSource, Params, ParamError, Simulator
-from ..sim.sources import SourceError, make_source
+from ..sim.sources import SourceError
+from ..source_spec import make_source
 
 NS = 1_000_000_000
 

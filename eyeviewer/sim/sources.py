@@ -9,18 +9,16 @@ target now": the simulator holds the current fixation until one arrives.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
-from pathlib import Path
-from typing import TYPE_CHECKING, Iterable, Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from .distributions import truncated_normal
 
 if TYPE_CHECKING:
-    from .params import FreeViewParams, Params
+    from .params import FreeViewParams
 
 
 class SourceError(ValueError):
@@ -287,86 +285,11 @@ class ReadingSource(LookPointSource):
         return self._point(rng)
 
 
-def read_script(path: str | Path) -> list[LookPoint]:
-    """Read a script CSV: ``x_deg,y_deg[,duration_s]``, one target a row.
-
-    A first row that is not numeric is taken as a header.  Blank lines and lines
-    starting with ``#`` are skipped.  Errors name the file, the line and the value.
-    """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")   # a BOM is not part of the first row
-    except OSError as e:
-        raise SourceError(f"cannot read script file {path}: {e.strerror or e}") from None
-    except UnicodeDecodeError:
-        raise SourceError(f"script file {path} is not UTF-8 text "
-                          f"(x_deg,y_deg[,duration_s] rows)") from None
-    points: list[LookPoint] = []
-    rows: Iterable[list[str]] = csv.reader(text.splitlines())
-    for lineno, row in enumerate(rows, start=1):
-        cells = [c.strip() for c in row]
-        if not cells or not cells[0] or cells[0].startswith("#"):
-            continue
-        try:
-            vals = [float(c) for c in cells if c != ""]
-        except ValueError:
-            if not points and lineno == 1:
-                continue  # header
-            raise SourceError(f"{path}:{lineno}: {','.join(cells)!r} is not "
-                              f"x_deg,y_deg[,duration_s] numbers") from None
-        if len(vals) not in (2, 3):
-            raise SourceError(f"{path}:{lineno}: expected 2 or 3 values "
-                              f"(x_deg,y_deg[,duration_s]), got {len(vals)}")
-        if not all(math.isfinite(v) for v in vals):
-            raise SourceError(f"{path}:{lineno}: values must be finite, got {cells}")
-        if abs(vals[0]) >= 80 or abs(vals[1]) >= 80:
-            raise SourceError(f"{path}:{lineno}: gaze ({vals[0]:g}, {vals[1]:g}) deg is "
-                              f"outside the allowed -80 to 80 deg")
-        dur = vals[2] if len(vals) == 3 else None
-        if dur is not None and not 0 < dur <= 3600:
-            raise SourceError(f"{path}:{lineno}: duration_s = {dur:g} must be in (0, 3600]")
-        points.append(LookPoint(vals[0], vals[1], dur))
-    if not points:
-        raise SourceError(f"script file {path} holds no targets (x_deg,y_deg[,duration_s])")
-    return points
-
-
 class ScriptSource(SequenceSource):
-    """Targets from a CSV file ``x_deg,y_deg[,duration_s]``, in the order given.
+    """Scripted targets (a script file's rows, :func:`eyeviewer.io.scripts.read_script`),
+    in the order given.
 
-    After the last row the eyes hold the last target.
+    After the last target the eyes hold it (or start over with ``loop``).
     """
 
     name = "script"
-
-    def __init__(self, path: str | Path, loop: bool = False) -> None:
-        self.path = Path(path)
-        super().__init__(read_script(path), loop=loop)
-
-
-SOURCE_NAMES = ("interactive", "calibration", "reading", "random", "freeview", "script:FILE",
-                "recorded:FILE")
-
-
-def make_source(spec: str, params: "Params | None" = None) -> LookPointSource:
-    """Build a source from its CLI spelling (see :data:`SOURCE_NAMES`).
-
-    ``freeview`` takes its settings from ``params.freeview``.
-    """
-    kind, _, arg = spec.partition(":")
-    if kind == "freeview" and not arg:
-        return FreeViewSource(params.freeview if params is not None else None)
-    if kind == "interactive" and not arg:
-        return InteractiveSource()
-    if kind == "calibration" and not arg:
-        return CalibrationSource()
-    if kind == "random" and not arg:
-        return RandomSource()
-    if kind == "reading" and not arg:
-        return ReadingSource()
-    if kind == "script" and arg:
-        return ScriptSource(arg)
-    if kind == "recorded" and arg:
-        from .recorded import RecordedSource  # noqa: PLC0415  (optional, issue 5)
-        return RecordedSource(arg)
-    raise SourceError(f"--source {spec!r} is not allowed; allowed: " + ", ".join(SOURCE_NAMES))

@@ -154,7 +154,7 @@ def test_binary_script_file(tmp_path):
 
 
 def test_script_with_a_byte_order_mark(tmp_path):
-    from eyeviewer.sim.sources import read_script
+    from eyeviewer.io.scripts import read_script
     f = tmp_path / "s.csv"
     f.write_bytes("\ufeff1,2\n5,5\n".encode("utf-8"))
     assert [(p.x_deg, p.y_deg) for p in read_script(f)] == [(1.0, 2.0), (5.0, 5.0)]

@@ -38,7 +38,8 @@ pl = pytest.importorskip("polars")
 
 from eyeviewer.io.asc import DEFAULT_SCREEN, deg_to_pixels, write_asc  # noqa: E402
 from eyeviewer.io.gaze import write_gaze  # noqa: E402
-from eyeviewer.sim import CalibrationSource, make_source, simulate  # noqa: E402
+from eyeviewer.sim import CalibrationSource, simulate  # noqa: E402
+from eyeviewer.source_spec import make_source  # noqa: E402
 from eyeviewer.sim.recording import NS  # noqa: E402
 
 THRESHOLD_DEG_S = 30.0

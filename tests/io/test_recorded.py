@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from eyeviewer.io.gaze import write_gaze
-from eyeviewer.sim import CalibrationSource, Params, Simulator, SourceError, make_source, simulate
-from eyeviewer.sim.recorded import RecordedSource, read_gaze
+from eyeviewer.io.recordings import read_gaze
+from eyeviewer.sim import CalibrationSource, Params, Simulator, SourceError, simulate
+from eyeviewer.sim.recorded import RecordedSource
+from eyeviewer.source_spec import make_source, recorded_source
 
 DUR = 60.0
 
@@ -74,7 +76,7 @@ def test_round_trip_recovers_fixations(recordings, method):
     0.012 deg (I-DT), 0.008 deg (I-VT).
     """
     rec, path = recordings["default"]
-    src = RecordedSource(path, method=method)
+    src = recorded_source(path, method=method)
     gt = _truth(rec)
     assert len(src.points) == len(gt)
     m = _match(gt, src.detection)
@@ -96,7 +98,7 @@ def test_round_trip_recovers_look_points_without_targeting_error(recordings, met
     fixations are the calibration grid points to within the jitter's mean over a
     fixation (and tracker noise); 0.1 deg (measured max 0.03 deg)."""
     rec, path = recordings["exact"]
-    src = RecordedSource(str(path) + f",method={method}")
+    src = make_source(f"recorded:{path},method={method}")
     gt = _truth(rec)
     assert len(src.points) == len(gt)
     tx = np.array([a[4] for a in gt])
@@ -130,7 +132,7 @@ def test_csv_degrees_with_header(tmp_path):
     rows[300] = rows[300].split(",")[0] + ",n/a,n/a"
     f = tmp_path / "g.csv"
     f.write_text("\n".join(rows) + "\n")
-    src = RecordedSource(f)
+    src = recorded_source(f)
     assert [(round(p.x_deg, 6), round(p.y_deg, 6)) for p in src.points] == [(-3, 1), (4, -2)]
     assert src.points[0].duration_s == pytest.approx(1.0, abs=0.01)
 
@@ -152,13 +154,13 @@ def test_pixels_need_and_use_geometry(tmp_path):
     f = tmp_path / "px.csv"
     f.write_text("t,x_px,y_px\n" + "".join(f"{a},960,540\n" for a in t))
     with pytest.raises(SourceError, match="screen_px"):
-        RecordedSource(f)
+        recorded_source(f)
     src = make_source(f"recorded:{f},screen_px=1920x1080,screen_m=0.53x0.30,distance_m=0.6")
     assert (src.points[0].x_deg, src.points[0].y_deg) == pytest.approx((0.0, 0.0))
     # 1 cm right of the centre of a 0.53 m / 1920 px screen at 0.6 m: atan(0.01/0.6)
     g = tmp_path / "px2.csv"
     g.write_text("t,x,y\n" + "".join(f"{a},{960 + 0.01 * 1920 / 0.53},540\n" for a in t))
-    src = RecordedSource(g, units="px", screen_px=(1920, 1080), screen_m=(0.53, 0.30),
+    src = recorded_source(g, units="px", screen_px=(1920, 1080), screen_m=(0.53, 0.30),
                          distance_m=0.6)
     assert src.points[0].x_deg == pytest.approx(np.degrees(np.arctan(0.01 / 0.6)))
 
@@ -170,7 +172,7 @@ def test_bids_sidecar_without_timestamp_uses_sampling_frequency(tmp_path):
     (tmp_path / "sub-01_task-x_physio.json").write_text(json.dumps(
         {"SamplingFrequency": 500, "StartTime": 0, "Columns": ["x_coordinate", "y_coordinate",
                                                                 "pupil_size"]}))
-    src = RecordedSource(f)
+    src = recorded_source(f)
     assert (src.points[0].x_deg, src.points[0].y_deg) == (2.0, 3.0)
     assert src.points[0].duration_s == pytest.approx(1.0)
 
@@ -188,7 +190,7 @@ def test_errors_name_file_line_value(tmp_path, text, match):
     f = tmp_path / "g.csv"
     f.write_text(text)
     with pytest.raises(SourceError, match=match) as e:
-        RecordedSource(f)
+        recorded_source(f)
     assert "\n" not in str(e.value)
 
 
@@ -204,8 +206,8 @@ def test_bad_spec_options_and_missing_file(tmp_path):
 def test_eyeviewer_csv_export_reads_back(recordings, tmp_path):
     rec, path = recordings["default"]
     csv_path = write_gaze(rec, tmp_path, fmt="csv")[0]
-    a = RecordedSource(csv_path)
-    b = RecordedSource(path)
+    a = recorded_source(csv_path)
+    b = recorded_source(path)
     pa = np.array([(p.x_deg, p.y_deg) for p in a.points])
     pb = np.array([(p.x_deg, p.y_deg) for p in b.points])
     assert pa.shape == pb.shape
@@ -226,3 +228,61 @@ def test_recorded_points_get_no_targeting_error_unless_asked(recordings):
         miss = np.hypot(seg["x1"][sac] - seg["tx"][sac], seg["y1"][sac] - seg["ty"][sac])
         assert sac.sum() >= 5
         assert (miss.max() < 1e-9) == exact, (spec, miss.max())
+
+
+def test_recorded_source_takes_arrays_not_files():
+    """The simulation's source works on gaze arrays; a file is read only in io."""
+    t = np.arange(0, 2.0, 0.002)
+    x = np.where(t < 1.0, -3.0, 4.0)
+    y = np.where(t < 1.0, 1.0, -2.0)
+    src = RecordedSource(t, x, y, method="ivt", origin="two fixations")
+    assert [(round(p.x_deg, 6), round(p.y_deg, 6)) for p in src.points] == [(-3, 1), (4, -2)]
+    assert src.thresholds == {"velocity_deg_s": 30.0, "min_fixation_s": 0.06, "window_s": 0.02}
+    with pytest.raises(SourceError, match="no fixations found in flicker with idt"):
+        RecordedSource(t, np.where(np.arange(t.size) % 2, 5.0, 0.0), y, origin="flicker")
+
+
+@pytest.mark.parametrize("content", [
+    b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR" + bytes(range(256)) * 4,   # an image
+    b"\x7fELF\x02\x01\x01\x00" + b"\x00\xff" * 500,                    # a program
+])
+@pytest.mark.parametrize("gz", [False, True])
+def test_binary_file_gets_one_line_without_its_bytes(tmp_path, content, gz):
+    """A binary file named as a recording is refused in one line that echoes none of it."""
+    f = tmp_path / ("g.csv.gz" if gz else "g.csv")
+    f.write_bytes(gzip.compress(content) if gz else content)
+    with pytest.raises(SourceError) as e:
+        make_source(f"recorded:{f}")
+    msg = str(e.value)
+    assert "is binary, not text" in msg and str(f) in msg
+    assert msg.isprintable() and "PNG" not in msg and "ELF" not in msg
+
+
+def test_long_bad_cells_are_clipped_in_messages(tmp_path):
+    f = tmp_path / "g.csv"
+    f.write_text("t,x,y\n0,1,2\n0.001," + "z" * 5000 + ",2\n")
+    with pytest.raises(SourceError, match=r"g\.csv:3: x value 'z+\.\.\.' is not a number") as e:
+        recorded_source(f)
+    assert len(str(e.value)) < 200
+
+
+def test_labels_are_read_with_the_gaze(recordings, tmp_path):
+    """One reader: the label column comes back beside the gaze it belongs to."""
+    rec, path = recordings["default"]
+    tr = read_gaze(path)
+    labels = rec.to_columns()["label"]
+    assert tr.labels is not None and tr.labels.shape == tr.t_s.shape == labels.shape
+    assert list(np.unique(tr.labels)) == sorted(set(str(v).lower() for v in labels))
+    plain = tmp_path / "g.csv"
+    plain.write_text("t,x,y\n0,1,2\n0.001,1,2\n")
+    assert read_gaze(plain).labels is None
+
+
+@pytest.mark.parametrize("spec, hint", [
+    ("recorded:{f},methd=ivt", "did you mean 'method='"),
+    ("recorded:{f},velocty=40", "did you mean 'velocity='"),
+])
+def test_misspelt_recorded_options_get_a_suggestion(tmp_path, spec, hint):
+    with pytest.raises(SourceError, match="allowed: method=") as e:
+        make_source(spec.format(f=tmp_path / "g.csv"))
+    assert hint in str(e.value)

@@ -12,7 +12,8 @@ import pytest
 from eyeviewer.io.gaze import read_bids_physio
 from eyeviewer.io.stimuli import (StimuliError, parse_conditions, rotation, run_stimuli,
                                   trial_seed)
-from eyeviewer.sim import Params, make_source
+from eyeviewer.sim import Params
+from eyeviewer.source_spec import make_source
 
 SCHEMATIC = "eyeviewer.io.stimuli:SchematicRenderer"   # GL-free, same interface
 

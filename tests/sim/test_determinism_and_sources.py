@@ -4,9 +4,11 @@ import numpy as np
 import pytest
 from _util import quiet
 
+from eyeviewer.io.scripts import read_script
 from eyeviewer.sim import (CalibrationSource, InteractiveSource, LookPoint, Params, ReadingSource,
-                           Simulator, SourceError, make_source, simulate)
-from eyeviewer.sim.sources import ScriptSource, read_script
+                           Simulator, SourceError, simulate)
+from eyeviewer.sim.sources import ScriptSource
+from eyeviewer.source_spec import make_source
 
 
 def _cols_equal(a, b, n=None):
@@ -88,7 +90,7 @@ def test_script_file(tmp_path):
     pts = read_script(f)
     assert pts == [LookPoint(0, 0, 0.3), LookPoint(10, 0, None), LookPoint(-5, 5, 0.4)]
     p = quiet(**{"sampling.rate_hz": 200.0})
-    rec = simulate(15.0, params=p, source=ScriptSource(f))  # fixations <= 10 s
+    rec = simulate(15.0, params=p, source=ScriptSource(pts))  # fixations <= 10 s
     tx = rec.to_columns()["x_target"]
     seen = [tx[0]] + [v for a, v in zip(tx[:-1], tx[1:]) if v != a]
     assert seen == [0.0, 10.0, -5.0]                     # in the order given, then held
@@ -107,8 +109,35 @@ def test_script_errors_name_line(tmp_path, text, msg):
 
 
 def test_unknown_source_spec():
-    with pytest.raises(SourceError, match="allowed: interactive, calibration"):
+    with pytest.raises(SourceError, match="allowed: interactive, calibration") as e:
         make_source("spiral")
+    assert "did you mean" not in str(e.value)      # nothing is close to it
+
+
+@pytest.mark.parametrize("spec, close", [("randm", "random"), ("calibraton", "calibration"),
+                                         ("freevew", "freeview"), ("scrpt:a.csv", "script"),
+                                         ("Reading", "reading")])
+def test_misspelt_source_gets_a_suggestion(spec, close):
+    with pytest.raises(SourceError, match="allowed: interactive, calibration") as e:
+        make_source(spec)
+    assert f"did you mean {close!r}?" in str(e.value)
+    assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("spec, msg", [("script", "needs a file; allowed: script:FILE"),
+                                       ("recorded:", "needs a file; allowed: recorded:FILE"),
+                                       ("random:3", "random takes no ':' argument")])
+def test_source_spec_arguments(spec, msg):
+    with pytest.raises(SourceError, match=msg):
+        make_source(spec)
+
+
+def test_script_spec_reads_the_file(tmp_path):
+    f = tmp_path / "s.csv"
+    f.write_text("1,2\n3,4,0.5\n")
+    src = make_source(f"script:{f}")
+    assert isinstance(src, ScriptSource) and src.name == "script"
+    assert src.points == [LookPoint(1, 2), LookPoint(3, 4, 0.5)]
 
 
 def test_interactive_target_saccade_after_latency():

@@ -4,7 +4,8 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from eyeviewer.sim import ParamError, Params, Simulator, make_source, simulate
+from eyeviewer.sim import ParamError, Params, Simulator, simulate
+from eyeviewer.source_spec import make_source
 from eyeviewer.sim.params import field_info
 
 FIELDS = ["saccade.d_ms_per_deg", "saccade.d0_ms", "saccade.targeting_error",
