@@ -24,14 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .measure import FIX, SAC, Labelled, runs, velocity
+from .measure import FIX, Labelled, runs, saccade_features, velocity
 
 WINDOW_S = 0.2
-AFTER_S = 0.04
 FIX_FEATURES = ("rms_s2s", "std", "displacement", "speed_p50", "speed_p90", "speed_max",
                 "pow_5_20", "pow_20_50", "pow_50_100", "pow_100_250")
-SAC_FEATURES = ("amplitude", "duration", "peak_velocity", "peak_time", "velocity_skew",
-                "after_path", "after_net", "after_peak_speed", "after_back")
 
 
 def fixation_features(rec: Labelled) -> NDArray[np.float64]:
@@ -62,42 +59,6 @@ def fixation_features(rec: Labelled) -> NDArray[np.float64]:
                          np.hypot(xs[-1] - xs[0], ys[-1] - ys[0]),
                          np.percentile(sp, 50), np.percentile(sp, 90), sp.max(), *bp])
     return np.array(rows, dtype=np.float64).reshape(-1, len(FIX_FEATURES))
-
-
-def saccade_features(rec: Labelled, speed: NDArray[np.float64] | None = None
-                     ) -> NDArray[np.float64]:
-    """One row of :data:`SAC_FEATURES` per complete saccade (with 40 ms after it);
-    ``speed``: the recording's :func:`~eyeviewer.analysis.measure.velocity` speed, if
-    already computed."""
-    fs = rec.rate_hz
-    m = int(round(AFTER_S * fs))
-    if speed is None:
-        vx, vy = velocity(rec)
-        speed = np.hypot(vx, vy)
-    rows = []
-    for a, b, k in runs(rec.label):
-        if k != SAC or b - a < 3 or b + m > rec.t.size:
-            continue
-        xs, ys, sp = rec.x[a:b + m], rec.y[a:b + m], speed[a:b + m]
-        if not (np.isfinite(xs).all() and np.isfinite(sp).all()):
-            continue
-        n = b - a
-        dx, dy = xs[n - 1] - xs[0], ys[n - 1] - ys[0]
-        amp = np.hypot(dx, dy)
-        v = sp[:n]
-        j = int(np.argmax(v))
-        tt = np.arange(n) / max(n - 1, 1)
-        w = v / v.sum()
-        mu = (w * tt).sum()
-        sd = np.sqrt((w * (tt - mu) ** 2).sum())
-        skew = (w * (tt - mu) ** 3).sum() / max(sd ** 3, 1e-12)
-        ax, ay = xs[n - 1:], ys[n - 1:]
-        ux, uy = (dx / amp, dy / amp) if amp > 0 else (1.0, 0.0)
-        along = (ax - ax[0]) * ux + (ay - ay[0]) * uy
-        rows.append([amp, n / fs, v[j], j / max(n - 1, 1), skew,
-                     np.hypot(np.diff(ax), np.diff(ay)).sum(),
-                     np.hypot(ax[-1] - ax[0], ay[-1] - ay[0]), sp[n:].max(), -along.min()])
-    return np.array(rows, dtype=np.float64).reshape(-1, len(SAC_FEATURES))
 
 
 @dataclass

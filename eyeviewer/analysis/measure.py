@@ -129,6 +129,49 @@ def fixation_psd(recs: list[Labelled], nperseg: int = 500
     return f, acc / n
 
 
+#: the saccade features (:func:`saccade_features`; the C2ST's saccade items too)
+SAC_FEATURES = ("amplitude", "duration", "peak_velocity", "peak_time", "velocity_skew",
+                "after_path", "after_net", "after_peak_speed", "after_back")
+#: the post-saccadic signal a saccade's features look at, s
+AFTER_S = 0.04
+
+
+def saccade_features(rec: Labelled, speed: NDArray[np.float64] | None = None
+                     ) -> NDArray[np.float64]:
+    """One row of :data:`SAC_FEATURES` per complete saccade (with 40 ms after it);
+    ``speed``: the recording's :func:`velocity` speed, if
+    already computed."""
+    fs = rec.rate_hz
+    m = int(round(AFTER_S * fs))
+    if speed is None:
+        vx, vy = velocity(rec)
+        speed = np.hypot(vx, vy)
+    rows = []
+    for a, b, k in runs(rec.label):
+        if k != SAC or b - a < 3 or b + m > rec.t.size:
+            continue
+        xs, ys, sp = rec.x[a:b + m], rec.y[a:b + m], speed[a:b + m]
+        if not (np.isfinite(xs).all() and np.isfinite(sp).all()):
+            continue
+        n = b - a
+        dx, dy = xs[n - 1] - xs[0], ys[n - 1] - ys[0]
+        amp = np.hypot(dx, dy)
+        v = sp[:n]
+        j = int(np.argmax(v))
+        tt = np.arange(n) / max(n - 1, 1)
+        w = v / v.sum()
+        mu = (w * tt).sum()
+        sd = np.sqrt((w * (tt - mu) ** 2).sum())
+        skew = (w * (tt - mu) ** 3).sum() / max(sd ** 3, 1e-12)
+        ax, ay = xs[n - 1:], ys[n - 1:]
+        ux, uy = (dx / amp, dy / amp) if amp > 0 else (1.0, 0.0)
+        along = (ax - ax[0]) * ux + (ay - ay[0]) * uy
+        rows.append([amp, n / fs, v[j], j / max(n - 1, 1), skew,
+                     np.hypot(np.diff(ax), np.diff(ay)).sum(),
+                     np.hypot(ax[-1] - ax[0], ay[-1] - ay[0]), sp[n:].max(), -along.min()])
+    return np.array(rows, dtype=np.float64).reshape(-1, len(SAC_FEATURES))
+
+
 def summary(recs: list[Labelled]) -> dict[str, float]:
     """The statistics of lookAtPoint_EL's README table, over a set of recordings.
 
@@ -195,7 +238,6 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         expo, lg = np.polyfit(a_, v_, 1)
         gain = float(np.exp(lg))
     f, p = fixation_psd(recs)
-    from .c2st import SAC_FEATURES, saccade_features
     sf = np.vstack([saccade_features(r, sp) for r, sp in zip(recs, speeds)])
     sf = sf[sf[:, 0] > 2.0]
     after_speed = float(np.median(sf[:, SAC_FEATURES.index("after_peak_speed")])) if sf.size \

@@ -111,7 +111,8 @@ def test_pipeline_recorded_to_synthetic(recordings):
     tracker noise); its look points and fixation durations are the detected ones."""
     rec, path = recordings["exact"]
     src = make_source(f"recorded:{path}")
-    new = simulate(20.0, seed=11, source=src, params=Params().replace(**{"saccade.stochastic": False}))
+    new = simulate(20.0, seed=11, source=src,
+                   params=Params().replace(**{"saccade.stochastic": False}))
     c = new.to_columns()
     targets = np.unique(np.stack([c["x_target"], c["y_target"]], 1), axis=0)
     pts = np.array([[p.x_deg, p.y_deg] for p in src.points])
