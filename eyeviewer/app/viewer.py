@@ -3,8 +3,9 @@
 Without a display it exits with status 2 and one sentence naming the headless
 commands, before any window is made.  ``--frames N`` draws N frames with a
 fixed 1/60 s simulation step (so the picture is reproducible), and
-``--screenshot PNG`` saves the whole window (panels included) after the last
-frame; otherwise the simulation follows the wall clock.
+``--screenshot FILE`` (``.png``, ``.jpg`` or ``.jpeg``) saves the whole window
+(panels included) after the last frame; otherwise the simulation follows the wall
+clock.
 """
 
 from __future__ import annotations
@@ -42,6 +43,11 @@ def run_view(args: argparse.Namespace, params: Params, source: LookPointSource) 
     shot = getattr(args, "screenshot", None)
     if shot:
         from ..io.atomic import OutputError, check_writable_dir
+        from .png import ALLOWED, image_format
+        if image_format(shot) is None:
+            print(f"eyeviewer view: error: --screenshot {shot}: the file name must end in "
+                  f"one of {ALLOWED} (the format follows the suffix)", file=sys.stderr)
+            return 2
         try:
             check_writable_dir(Path(shot).absolute().parent)
         except OutputError as e:

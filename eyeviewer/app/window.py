@@ -27,7 +27,7 @@ from imgui_bundle import imgui, implot
 
 from . import panels, state as st
 from .imgui_gl import ImguiRenderer
-from .png import write_png
+from .png import write_image
 from .state import AppState
 
 #: the framebuffer's clear colour: what the dark style's panel background
@@ -415,8 +415,8 @@ def draw_frame(gui: Gui, app: AppState) -> None:
         rgb = read_rgb(ctx.screen, viewport=(0, 0, fw, fh))
         for path in app.screenshot_requests:
             try:
-                write_png(path, rgb)
-            except OSError as e:
+                write_image(path, rgb)
+            except (OSError, ValueError) as e:
                 app.message = f"cannot write {path}: {e}"
         app.screenshot_requests.clear()
     gui.work_ms.append((time.perf_counter_ns() - now) / 1e6)

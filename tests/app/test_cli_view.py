@@ -30,6 +30,32 @@ def test_frames_and_screenshot_write_the_whole_window(display, tmp_path, cli_env
 
 
 @pytest.mark.gui
+def test_jpeg_screenshot_is_jpeg(display, tmp_path, cli_env):
+    out = tmp_path / "view.jpg"
+    rc, stdout, stderr = run_view("--frames", "2", "--screenshot", str(out), "--size", "640x400",
+                                  env=cli_env(DISPLAY=display))
+    assert rc == 0, stderr
+    from PIL import Image
+    with Image.open(out) as im:
+        assert (im.format, im.size) == ("JPEG", (640, 400))
+
+
+@pytest.mark.parametrize("name", ["a.bmp", "shot", "a.png.gz"])
+def test_screenshot_suffix_other_than_png_or_jpeg_is_refused(tmp_path, cli_env, name):
+    """Refused in one line before any window opens (so also without a display)."""
+    env = cli_env()
+    for k in ("DISPLAY", "WAYLAND_DISPLAY"):
+        env.pop(k, None)
+    out = tmp_path / name
+    rc, stdout, stderr = run_view("--frames", "2", "--screenshot", str(out), env=env)
+    assert rc == 2
+    assert stderr.strip().splitlines() == [
+        f"eyeviewer view: error: --screenshot {out}: the file name must end in one of "
+        ".png, .jpg, .jpeg (the format follows the suffix)"]
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.gui
 def test_compare_mode_from_the_command_line(display, tmp_path, cli_env):
     out = tmp_path / "cmp.png"
     rc, _, stderr = run_view("--frames", "3", "--compare", "--screenshot", str(out),

@@ -153,6 +153,38 @@ def test_png_encoder_round_trip():
     np.testing.assert_array_equal(raw[:, 1:].reshape(5, 7, 3), img)
 
 
+@pytest.mark.parametrize("name, magic", [("a.png", b"\x89PNG\r\n\x1a\n"), ("a.JPG", b"\xff\xd8\xff"),
+                                         ("a.jpeg", b"\xff\xd8\xff")])
+def test_screenshot_format_follows_the_suffix(tmp_path, name, magic):
+    from PIL import Image
+
+    from eyeviewer.app.png import write_image
+    img = np.zeros((40, 60, 3), np.uint8)
+    img[:, 30:] = (200, 40, 10)
+    path = tmp_path / name
+    write_image(path, img)
+    data = path.read_bytes()
+    assert data.startswith(magic)
+    with Image.open(path) as im:
+        assert im.format == ("PNG" if name.endswith("png") else "JPEG")
+        got = np.asarray(im.convert("RGB"), dtype=np.int16)
+    assert got.shape == img.shape
+    err = np.abs(got - img)
+    if name.endswith("png"):
+        assert err.max() == 0
+    else:                     # lossy: exact away from the colour edge, close on average
+        assert err[:, :24].max() <= 2 and err[:, 36:].max() <= 2 and err.mean() < 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == [name]          # no temporary left
+
+
+@pytest.mark.parametrize("name", ["a.bmp", "a.gif", "a", "a.png.txt"])
+def test_screenshot_with_another_suffix_writes_nothing(tmp_path, name):
+    from eyeviewer.app.png import write_image
+    with pytest.raises(ValueError, match=r"must be one of \.png, \.jpg, \.jpeg"):
+        write_image(tmp_path / name, np.zeros((4, 4, 3), np.uint8))
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_jitter_buffer_holds_the_psd_window_and_no_more():
     app = st.make_app_state(Params(), InteractiveSource(), clock=st.FixedClock())
     for _ in range(60 * 20):                    # 20 s at 60 frames/s
