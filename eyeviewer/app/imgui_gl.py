@@ -82,6 +82,11 @@ class ImguiRenderer:
             index_buffer=self._ibo, index_element_size=imgui.INDEX_SIZE)
 
     # ------------------------------------------------------------- textures
+    @property
+    def texture_ids(self) -> frozenset[int]:
+        """The GL names of the textures this renderer holds for imgui."""
+        return frozenset(self._textures)
+
     def update_textures(self) -> None:
         """Create, update or destroy the textures imgui asks for (1.92 API)."""
         for tex in imgui.get_platform_io().textures:

@@ -187,6 +187,12 @@ class EyeRenderer:
         self._far: dict[tuple[int, int], dict[str, Any]] = {}   # static skin per size
         #: cache the static skin for off-screen targets (False: draw it every frame)
         self.cache_static = True
+        #: draw only the lid-skin triangles near this frame's margins and the eyes only
+        #: in the fissures' rectangles (False: every lid triangle in both lid passes,
+        #: the eyes unscissored; the same image, slower: the reference for tests)
+        self.lid_culling = True
+        #: lid-skin triangles the last frame drew: pass 0, pass 1, depth only
+        self.last_lid_triangles: tuple[int, int, int] = (0, 0, 0)
         #: ``glCopyImageSubData`` for this context (set by OffscreenRenderer, whose
         #: EGL context provides it), or None: then frames drawn with ``reuse``
         #: restore the static skin by copying whole framebuffers
@@ -311,6 +317,7 @@ class EyeRenderer:
         # the eye shows), the eyes in the fissures' rectangles
         openings, n_draw = self._lid_draws(vp, mvp, openness, follow,
                                            plain_cached=cache is not None)
+        self.last_lid_triangles = (n_draw[0], n_draw[1], n_draw[2])
         self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
         if whole:
             # the skin that never changes (all but the lid band) was drawn once
@@ -454,6 +461,11 @@ class EyeRenderer:
         (blended edge and lashes) takes the triangles that reach the opening
         but not its middle.
         """
+        if not self.lid_culling:
+            every = np.ascontiguousarray(self._box_tris, np.int32)
+            for ibo, _ in self._dyn[:2]:
+                ibo.write(every.tobytes())
+            return [tuple(vp)] * self.eyes, [len(every)] * 2 + [0]
         s0, s1 = self._tri_s
         p0, p1 = self._tri_phi
         pts = [s0, s1]

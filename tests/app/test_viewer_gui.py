@@ -202,7 +202,7 @@ def test_imgui_textures_are_created_through_the_texture_api(viewer):
     frames(gui, app, 2)
     texs = list(imgui.get_platform_io().textures)
     assert texs and all(t.status == imgui.ImTextureStatus.ok for t in texs)
-    assert all(int(t.tex_id) in gui.imgui_renderer._textures for t in texs)
+    assert {int(t.tex_id) for t in texs} <= gui.imgui_renderer.texture_ids
 
 
 def test_eyes_at_reduced_resolution_still_map_the_look_point(viewer):

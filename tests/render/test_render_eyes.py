@@ -357,9 +357,9 @@ def test_offscreen_reads_back_only_what_changed(ctx: Any) -> None:
 
 
 @pytest.mark.parametrize("eyes", [2, 1])
-def test_lid_rectangles_lose_nothing(ctx: Any, eyes: int, monkeypatch: Any) -> None:
+def test_lid_rectangles_lose_nothing(ctx: Any, eyes: int) -> None:
     """The lid passes draw only the triangles near this frame's margins and the
-    eyes only in the fissures' rectangles (:meth:`EyeRenderer._lid_draws`);
+    eyes only in the fissures' rectangles (``EyeRenderer.lid_culling``);
     with those limits lifted (every lid triangle in both passes, the eyes
     unscissored) the images are the same, for
     open, half-closed and closed lids, lid follow at both ends of its range and
@@ -376,16 +376,10 @@ def test_lid_rectangles_lose_nothing(ctx: Any, eyes: int, monkeypatch: Any) -> N
         uncached = []
         t.renderer.cache_static = False
         uncached = [t.render(s, show_look_point=False) for s in states]
-        r = t.renderer
-
-        def everything(vp: Any, mvp: Any, openness: float, follow: float,
-                       plain_cached: bool) -> tuple[list[Any], list[int]]:
-            tris = np.ascontiguousarray(r._box_tris, np.int32).tobytes()
-            for ibo, _ in r._dyn:
-                ibo.write(tris)
-            return [tuple(vp)] * eyes, [len(r._box_tris)] * 2 + [0]
-        monkeypatch.setattr(r, "_lid_draws", everything)
+        culled = sum(t.renderer.last_lid_triangles[:2])
+        t.renderer.lid_culling = False
         free = [t.render(s, show_look_point=False) for s in states]
+        assert sum(t.renderer.last_lid_triangles[:2]) > culled   # the switch does lift them
     finally:
         t.release()
     for i, (a, b, c) in enumerate(zip(limited, uncached, free)):
