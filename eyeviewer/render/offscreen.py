@@ -38,7 +38,7 @@ def _egl_gl_finish() -> Callable[[], None] | None:
 
 
 @functools.lru_cache(maxsize=1)
-def _egl_copy_image() -> Callable[..., None] | None:
+def egl_copy_image() -> Callable[..., None] | None:
     """``glCopyImageSubData`` (GL 4.3) through EGL, or None.
 
     moderngl copies only whole framebuffers; this copies a rectangle of texels
@@ -113,7 +113,7 @@ class OffscreenRenderer:
                 self._msaa = ctx.framebuffer([mc], md)
                 self._objs += [self._msaa, mc, md]
             self.renderer = EyeRenderer(ctx, eyes=eyes, plane_distance_m=plane_distance_m)
-            if ctx.version_code >= 430 and (copy := _egl_copy_image()) is not None:
+            if ctx.version_code >= 430 and (copy := egl_copy_image()) is not None:
                 # our EGL context: the renderer may restore only the region it redraws
                 self.renderer.copy_image = copy
         except BaseException:

@@ -320,11 +320,11 @@ def test_incremental_frames_equal_full_frames(ctx: Any, restore: str) -> None:
     follow, and a dot that appears, moves away from the eyes and disappears;
     with the static skin restored by copying whole framebuffers, and by copying
     only the redrawn region (glCopyImageSubData, as OffscreenRenderer does)."""
-    from eyeviewer.render.offscreen import _egl_copy_image
+    from eyeviewer.render.offscreen import egl_copy_image
     size = (320, 180)
     full, part = Target(ctx, size), Target(ctx, size)
     if restore == "region copy":
-        part.renderer.copy_image = _egl_copy_image()
+        part.renderer.copy_image = egl_copy_image()
         assert part.renderer.copy_image is not None and ctx.version_code >= 430
     dirty = []
     try:
