@@ -30,10 +30,9 @@ from .imgui_gl import ImguiRenderer
 from .png import write_image
 from .state import AppState
 
-#: the framebuffer's clear colour: what the dark style's panel background
-#: (0.06 grey at alpha 0.94) looked like over the old (0.08, 0.08, 0.09); the
-#: fixed panels draw no background of their own (software GL pays per blended
-#: pixel: about 2.4 ms a frame at 1280x720 on llvmpipe)
+#: the framebuffer's clear colour, the colour the dark style's panel background
+#: gives when blended: the fixed panels draw no background of their own, since
+#: software GL pays for every blended pixel (README, Benchmarks)
 BACKGROUND = (0.061, 0.061, 0.062)
 STAGES = ("sim", "eyes", "ui", "ui_draw", "swap")
 
