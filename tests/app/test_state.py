@@ -153,7 +153,8 @@ def test_png_encoder_round_trip():
     np.testing.assert_array_equal(raw[:, 1:].reshape(5, 7, 3), img)
 
 
-@pytest.mark.parametrize("name, magic", [("a.png", b"\x89PNG\r\n\x1a\n"), ("a.JPG", b"\xff\xd8\xff"),
+@pytest.mark.parametrize("name, magic", [("a.png", b"\x89PNG\r\n\x1a\n"),
+                                         ("a.JPG", b"\xff\xd8\xff"),
                                          ("a.jpeg", b"\xff\xd8\xff")])
 def test_screenshot_format_follows_the_suffix(tmp_path, name, magic):
     from PIL import Image
