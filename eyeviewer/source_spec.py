@@ -14,13 +14,10 @@ import difflib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .sim.sources import (CalibrationSource, FreeViewSource, InteractiveSource,
-                          LookPointSource, RandomSource, ReadingSource, ScriptSource,
-                          SourceError)
-
-if TYPE_CHECKING:
+if TYPE_CHECKING:     # importing eyeviewer.sim costs start-up time: done when a source is built
     from .sim.params import Params
     from .sim.recorded import RecordedSource
+    from .sim.sources import LookPointSource, ScriptSource
 
 SOURCE_NAMES = ("interactive", "calibration", "reading", "random", "freeview", "script:FILE",
                 "recorded:FILE")
@@ -58,11 +55,13 @@ def did_you_mean(word: str, choices: Any, suffix: str = "") -> str:
     return f" (did you mean {close[0] + suffix!r}?)" if close else ""
 
 
-def make_source(spec: str, params: "Params | None" = None) -> LookPointSource:
+def make_source(spec: str, params: Params | None = None) -> LookPointSource:
     """Build a source from its CLI spelling (see :data:`SOURCE_NAMES`).
 
     ``freeview`` takes its settings from ``params.freeview``.
     """
+    from .sim.sources import (CalibrationSource, FreeViewSource, InteractiveSource,
+                              RandomSource, ReadingSource, SourceError)
     kind, colon, arg = spec.partition(":")
     if kind in ("script", "recorded"):
         if not arg:
@@ -91,6 +90,7 @@ def make_source(spec: str, params: "Params | None" = None) -> LookPointSource:
 def script_source(path: str | Path, loop: bool = False) -> ScriptSource:
     """A :class:`ScriptSource` of the targets in a script CSV (``x_deg,y_deg[,duration_s]``)."""
     from .io.scripts import read_script
+    from .sim.sources import ScriptSource
     return ScriptSource(read_script(path), loop=loop)
 
 
@@ -99,6 +99,7 @@ def parse_recorded_spec(spec: str) -> tuple[str, dict[str, Any]]:
 
     A file whose name holds commas is taken whole when it exists.
     """
+    from .sim.sources import SourceError
     if Path(spec).exists() or "," not in spec:
         return spec, {}
     file, *parts = spec.split(",")
@@ -137,6 +138,7 @@ def recorded_source(path: str | Path, method: str = "idt", **options: Any) -> Re
     from .io.recordings import READ_OPTIONS, read_gaze
     from .sim.detect import METHODS
     from .sim.recorded import RecordedSource
+    from .sim.sources import SourceError
     if method not in METHODS:    # before reading: a bad spec is refused whatever the file
         raise SourceError(f"recorded source method {method!r} is not allowed; "
                           "allowed: " + ", ".join(METHODS))
