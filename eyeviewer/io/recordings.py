@@ -92,7 +92,8 @@ class GazeTrace:
 
 
 def _clip(text: str, n: int = 40) -> str:
-    """At most ``n`` characters of a cell, for a one-line message."""
+    """At most ``n`` printable characters of a cell, for a one-line message."""
+    text = "".join(c if c.isprintable() else "?" for c in text)
     return text if len(text) <= n else text[: n - 3] + "..."
 
 

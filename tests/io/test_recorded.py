@@ -259,6 +259,15 @@ def test_binary_file_gets_one_line_without_its_bytes(tmp_path, content, gz):
     assert msg.isprintable() and "PNG" not in msg and "ELF" not in msg
 
 
+def test_control_characters_in_a_header_are_not_echoed(tmp_path):
+    """Text with terminal control codes (and no NUL) is named, not replayed."""
+    f = tmp_path / "g.csv"
+    f.write_bytes(b"\x1b[2J\x1b]0;title\x07,\x08\x08,zz\n1,2,3\n")
+    with pytest.raises(SourceError, match="no gaze columns among") as e:
+        recorded_source(f)
+    assert str(e.value).isprintable()
+
+
 def test_long_bad_cells_are_clipped_in_messages(tmp_path):
     f = tmp_path / "g.csv"
     f.write_text("t,x,y\n0,1,2\n0.001," + "z" * 5000 + ",2\n")
