@@ -33,6 +33,7 @@ def test_wheel_contains_shaders_assets_and_py_typed(tmp_path):
     assert "eyeviewer/_data/assets/presets/chapter.toml" in names
     assert "eyeviewer/py.typed" in names
     assert "eyeviewer/sim/simulator.py" in names
+    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)   # MIT, as declared
 
 
 def test_every_third_party_import_is_a_declared_dependency():
