@@ -100,6 +100,23 @@ class NoiseProcess:
         """Number of grid values generated so far."""
         return self._base + self._len
 
+    @property
+    def first_index(self) -> int:
+        """Grid index of the oldest value still held (older ones were trimmed)."""
+        return self._base
+
+    @property
+    def held(self) -> int:
+        """Number of grid values held in memory."""
+        return self._len
+
+    def white(self, start: int, stop: int) -> NDArray[np.float64]:
+        """A copy of the white input at grid indices ``[start, stop)`` (values still held)."""
+        if not self._base <= start <= stop <= self.n:
+            raise IndexError(f"grid indices [{start}, {stop}) are not held; held: "
+                             f"[{self._base}, {self.n})")
+        return self._w[start - self._base:stop - self._base].copy()
+
     def set_filter(self, sos: NDArray[np.float64] | None, from_ns: int | None = None) -> None:
         """Use ``sos`` for the grid values after time ``from_ns`` (default: those not
         generated yet).  Values generated ahead of ``from_ns`` are filtered again from

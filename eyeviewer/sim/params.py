@@ -395,6 +395,8 @@ _GROUPS: dict[str, type] = {
     "tremor": TremorParams, "microsaccade": MicrosaccadeParams,
     "corrective": CorrectiveParams, "freeview": FreeViewParams,
 }
+#: the parameter groups by TOML section (read-only use)
+GROUPS: Mapping[str, type] = _GROUPS
 
 
 @dataclass(frozen=True)

@@ -278,6 +278,13 @@ class Simulator:
                 old.tracker.noise, old.tracker.rms_s2s_deg, old.tracker.std_deg):
             self._colour_sos = None     # re-made (and its state kept) at the next sample
 
+    @property
+    def noise(self) -> dict[str, NoiseProcess]:
+        """The noise processes by stream name, to read (advancing is the simulator's job)."""
+        return {"jitter_x": self._jx, "jitter_y": self._jy, "pupil": self._pupil,
+                "drift_x": self._dx, "drift_y": self._dy, "tremor_x": self._tx,
+                "tremor_y": self._ty, "tracker_level": self._level}
+
     def set_source(self, source: LookPointSource) -> None:
         """Switch the look point source; the next look point comes from it."""
         self.source = source

@@ -190,7 +190,7 @@ def test_streaming_memory_is_bounded():
     for _ in range(3000):
         sim.advance(1.0)
         sim.pop_samples()
-    assert sim._jx._len < (1 << 21) + 1100
+    assert sim.noise["jitter_x"].held < (1 << 21) + 1100
 
 
 def test_target_on_a_scripted_source_switches_with_the_latency():
@@ -242,7 +242,7 @@ def test_batch_equals_streaming_across_noise_trims():
     while sim.time_s < 700.0:
         sim.advance(min(float(rng.uniform(0, 0.3)), 700.0 - sim.time_s))
         blocks.append(sim.pop_samples())
-    assert sim._jx._base > 0                      # the trim did happen
+    assert sim.noise["jitter_x"].first_index > 0   # the trim did happen
     stream = SampleBlock.concat(blocks).to_columns()
     n = min(len(batch["timestamp"]), len(stream["timestamp"]))
     assert n > 174_000

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from eyeviewer.io.presets import dumps_preset, parse_preset
 from eyeviewer.sim import ParamError, Params
-from eyeviewer.sim.params import _GROUPS, field_info
+from eyeviewer.sim.params import GROUPS, field_info
 
 
 def test_sim_imports_no_gl_or_gui():
@@ -64,7 +64,7 @@ def test_params_are_frozen():
 
 
 def _numeric_fields():
-    for section, cls in _GROUPS.items():
+    for section, cls in GROUPS.items():
         for f in dataclasses.fields(cls):
             if "range" in f.metadata and not f.metadata.get("optional"):
                 yield f"{section}.{f.name}"

@@ -92,7 +92,7 @@ def test_measured_gain_at_f0_is_one(alpha):
     sos, _, _ = _sos(alpha, f0)
     proc = NoiseProcess(sos, FS, np.random.default_rng(3))
     y = proc.grid(int(1200 * FS))
-    w = proc._w[: y.size]
+    w = proc.white(0, y.size)
     nper = 2 ** 17   # 131 s: f0 = 0.85 Hz is ~111 bins from DC
     f, pxy = ss.csd(w, y, fs=FS, nperseg=nper)
     _, pxx = ss.welch(w, fs=FS, nperseg=nper)
@@ -145,8 +145,8 @@ def test_set_filter_warms_up_state():
     proc.grid(200_000)
     proc.set_filter(sos16)
     y = proc.grid(260_000)[200_000:]
-    ref = ss.sosfilt(sos16, proc._w[:260_000])[200_000:]
+    ref = ss.sosfilt(sos16, proc.white(0, 260_000))[200_000:]
     sd = ref.std()
     assert np.abs(y - ref).max() < 0.01 * sd
-    cold = ss.sosfilt(sos16, proc._w[200_000:260_000])
+    cold = ss.sosfilt(sos16, proc.white(200_000, 260_000))
     assert np.abs(cold - ref).max() > 0.1 * sd   # the check can tell the difference
