@@ -3,7 +3,7 @@
     python bench/make_human_preset.py [--data ../shared/data/lookAtPoint_EL]
 
 The base (assets/presets/human-base.toml) holds the values the data cannot
-determine (PSO frequency and damping, drift relaxation and corner, tremor) and
+determine (PSO frequency and damping, drift relaxation, tremor) and
 the starting point; every parameter the fit determines comes from the five fully
 labelled recordings (Zemblys et al. 2018, MIT).  The result is written to
 assets/presets/human.toml with its provenance; bench/validate_human.py measures it.
@@ -37,7 +37,7 @@ def main() -> None:
     head += ["# bench/validate_human.py measures it against the data (README quotes it)."]
     text = dumps_preset(res.params, "Human-like, fitted to EyeLink 1000 data (lookAtPoint_EL): "
                         "skewed saccades, PSOs, drift, microsaccades, corrective saccades, "
-                        "free viewing, coloured noise")
+                        "free viewing, persistent drift, tracker noise per run")
     text = text.replace("# eyeviewer preset\n", "\n".join(head) + "\n", 1)
     out = ROOT / "assets" / "presets" / "human.toml"
     out.write_text(text)

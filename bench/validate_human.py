@@ -7,8 +7,10 @@ With --per-subject, each real recording is fitted on its own (eyeviewer fit, ove
 the preset) and resynthesised: one synthetic person per real one, as a user who
 fits their participants would do.
 
-Simulates as many recordings as the real set holds (five, 81 s each, seeds 1-5, at
-1000 Hz), measures both with eyeviewer.analysis (the same code for both), prints
+Simulates 20 runs of 81 s at 1000 Hz (seeds 101-120: not the seeds 1-5 that the
+fit's calibration by resynthesis used, and enough runs to show the spread between
+runs that a preset draws, e.g. tracker.session_level_sd, against the real set's five
+people), measures both with eyeviewer.analysis (the same code for both), prints
 the table of summary statistics with the relative difference, and the classifier
 two-sample test on 200 ms fixation windows and on saccades (+40 ms).
 """
@@ -60,7 +62,7 @@ def main() -> None:
     ap.add_argument("--preset", default="human")
     ap.add_argument("--data", default=str(Path(__file__).resolve().parents[2] / "shared" / "data"
                                           / "lookAtPoint_EL"))
-    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--seeds", type=int, default=20, help="synthetic runs (seeds 101, 102, ...)")
     ap.add_argument("--duration", type=float, default=81.0)
     ap.add_argument("--markdown", action="store_true", help="print the table as Markdown")
     ap.add_argument("--per-subject", action="store_true",
@@ -71,12 +73,13 @@ def main() -> None:
     params = load_preset(args.preset)
     if args.per_subject:
         from eyeviewer.fit import fit
-        synth = [Labelled.from_recording(simulate(float(r.t[-1] - r.t[0]), seed=i + 1,
-                                                  params=fit([r], params).params))
-                 for i, r in enumerate(real)]
+        synth = [Labelled.from_recording(simulate(float(r.t[-1] - r.t[0]), seed=100 + i * 5 + j,
+                                                  params=fp))
+                 for i, r in enumerate(real) for fp in [fit([r], params).params]
+                 for j in range(1, max(args.seeds // len(real), 1) + 1)]
         args.preset += ", fitted per subject"
     else:
-        synth = [Labelled.from_recording(simulate(args.duration, seed=s, params=params))
+        synth = [Labelled.from_recording(simulate(args.duration, seed=100 + s, params=params))
                  for s in range(1, args.seeds + 1)]
     sr, ss = summary(real), summary(synth)
     print(f"preset {args.preset}: {args.seeds} x {args.duration:g} s against "

@@ -172,6 +172,78 @@ def saccade_features(rec: Labelled, speed: NDArray[np.float64] | None = None
     return np.array(rows, dtype=np.float64).reshape(-1, len(SAC_FEATURES))
 
 
+#: columns of :func:`window_rows`
+WINDOW_COLUMNS = ("vx", "vy", "resid_pow_5_20", "pow_20_100", "pow_floor", "prev",
+                  "pow_upper")
+
+
+def window_rows(recs: list[Labelled], window_s: float = 0.2) -> NDArray[np.float64]:
+    """Fixational motion in non-overlapping windows of fixations (the C2ST's), split
+    into a straight line (drift that keeps its direction) and what is left about it.
+
+    One row per window, :data:`WINDOW_COLUMNS`: the line's velocity (deg/s, x and y),
+    log10 of the mean Hann periodogram (x plus y) of the detrended window over
+    5-20 Hz and of the window over 20-100 Hz and over 0.3-0.45 of the rate (tracker
+    noise alone), the row of the window before it in the same fixation (-1: none),
+    and the periodogram over 0.15-0.3 of the rate (with ``pow_floor``: the noise's colour).
+    """
+    rows: list[list[float]] = []
+    for rec in recs:
+        fs = rec.rate_hz
+        n = int(round(window_s * fs))
+        t = (np.arange(n) - (n - 1) / 2) / fs
+        win = np.hanning(n)
+        f = np.fft.rfftfreq(n, 1.0 / fs)
+        b_lo, b_mid = (f >= 5) & (f < 20), (f >= 20) & (f < 100)
+        b_hi = (f >= 0.3 * fs) & (f < 0.45 * fs)
+        b_up = (f >= 0.15 * fs) & (f < 0.3 * fs)
+        for a, b, k in runs(rec.label):
+            if k != FIX:
+                continue
+            prev = -1
+            for s0 in range(a, b - n + 1, n):
+                xs, ys = rec.x[s0:s0 + n], rec.y[s0:s0 + n]
+                if not (np.isfinite(xs).all() and np.isfinite(ys).all()):
+                    prev = -1
+                    continue
+                vel, pr, pw = [], 0.0, 0.0
+                for w in (xs, ys):
+                    c = np.polyfit(t, w, 1)
+                    vel.append(c[0])
+                    pr = pr + np.abs(np.fft.rfft((w - np.polyval(c, t)) * win)) ** 2
+                    pw = pw + np.abs(np.fft.rfft((w - w.mean()) * win)) ** 2
+                rows.append([*vel, np.log10(pr[b_lo].mean()), np.log10(pw[b_mid].mean()),
+                             np.log10(pw[b_hi].mean()) if b_hi.any() else np.nan, prev,
+                             np.log10(pw[b_up].mean()) if b_up.any() else np.nan])
+                prev = len(rows) - 1
+    return np.array(rows, dtype=np.float64).reshape(-1, len(WINDOW_COLUMNS))
+
+
+def window_stats(rows: NDArray[np.float64]) -> dict[str, float]:
+    """Summary of :func:`window_rows`: ``trend_speed`` (median speed of the lines),
+    ``trend_lag1`` (rank correlation, per axis, of the line's velocity between
+    consecutive windows), and the medians of ``resid_pow_5_20``, ``pow_20_100`` and
+    ``pow_floor``.  Medians and ranks, because a few windows hold unlabelled small
+    saccades."""
+    nan = float("nan")
+    if not rows.size:
+        return {"trend_speed": nan, "trend_lag1": nan, "resid_pow_5_20": nan,
+                "pow_20_100": nan, "pow_floor": nan}
+    prev = rows[:, 5].astype(int)
+    has = prev >= 0
+    lag1 = nan
+    if has.sum() >= 5:
+        pairs = np.vstack([np.c_[rows[prev[has], 0], rows[has, 0]],
+                           np.c_[rows[prev[has], 1], rows[has, 1]]])
+        ranks = np.argsort(np.argsort(pairs, axis=0), axis=0)
+        lag1 = float(np.corrcoef(ranks.T)[0, 1])
+    hi = rows[:, 4]
+    return {"trend_speed": float(np.median(np.hypot(rows[:, 0], rows[:, 1]))),
+            "trend_lag1": lag1, "resid_pow_5_20": float(np.median(rows[:, 2])),
+            "pow_20_100": float(np.median(rows[:, 3])),
+            "pow_floor": float(np.nanmedian(hi)) if np.isfinite(hi).any() else nan}
+
+
 def summary(recs: list[Labelled]) -> dict[str, float]:
     """The statistics of lookAtPoint_EL's README table, over a set of recordings.
 
@@ -187,7 +259,8 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
     ``small_sac_amp_median``, ``large_sac_amp_median``; ``after_peak_speed`` and
     ``after_back_deg``: medians over saccades over 2 deg of the peak speed and of the
     largest swing back in the 40 ms after them (:mod:`eyeviewer.analysis.c2st`);
-    ``peak_factor``: median of peak velocity x duration / amplitude over 3 deg.
+    ``peak_factor``: median of peak velocity x duration / amplitude over 3 deg;
+    and those of :func:`window_stats`.
     ``rms_s2s_deg`` is the median over fixations of each one's RMS; ``std_deg``
     and ``disp_200ms_deg`` are medians over fixations and windows.
     """
@@ -276,4 +349,5 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         "large_sac_amp_median": float(np.median(amps[amps >= 1.5])) if (amps >= 1.5).any()
         else float("nan"),
         "large_sac_per_min": float(np.sum(amps >= 1.5)) / dur_s * 60 if dur_s else float("nan"),
+        **window_stats(window_rows(recs)),
     }

@@ -15,7 +15,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..analysis.measure import BLINK, FIX, PSO, SAC, Labelled, runs, saccades
+from ..analysis.measure import (BLINK, FIX, PSO, SAC, Labelled, runs, saccades,
+                                window_rows)
 from ..sim.params import COLOURED_RATIO, Params, field_info
 
 #: saccades below this amplitude (deg) are microsaccades or corrective saccades
@@ -24,6 +25,10 @@ SMALL_DEG = 1.5
 #: corrects it
 CORRECTIVE_WINDOW_S = 0.5
 MIN_SACCADES = 20
+#: the fixation windows of the persistent drift and the noise floor (the C2ST's)
+WINDOW_S = 0.2
+#: a noise floor whose log-log slope over 0.15-0.45 of the rate is within this of 0 is white
+WHITE_SLOPE = 0.3
 
 
 @dataclass
@@ -307,7 +312,7 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
         est.set("tracker.rms_s2s_deg", rms, se_rms, len(long_fix), how)
         est.set("tracker.noise", "coloured", None, len(long_fix), "level and colour fitted")
         # noise level spread: log RMS-S2S per fixation beyond its sampling spread
-        per, nn = [], []
+        per, nn, rec_of = [], [], []
         for k, a, b in long_fix:
             r = recs[k]
             d = np.hypot(np.diff(r.x[a:b]), np.diff(r.y[a:b]))
@@ -315,16 +320,34 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
             if d.size > 20 and np.mean(d * d) > 0:
                 per.append(math.log(math.sqrt(np.mean(d * d))))
                 nn.append(d.size)
+                rec_of.append(k)
         if len(per) >= 10:
             # sampling variance of the log of a 2-D RMS of n differenced white steps:
             # (1 + 2 rho^2) / (4 n), rho = -1/2 the increments' lag-1 correlation
-            extra = float(np.var(per) - np.mean(1.5 / (4.0 * np.array(nn))))
+            lv, noise_var, ks = np.array(per), 1.5 / (4.0 * np.array(nn)), np.array(rec_of)
+            groups = [ks == k for k in np.unique(ks) if np.sum(ks == k) >= 5]
+            # within a recording: the slowly varying level; between recordings: each
+            # run's own level (a participant, a calibration)
+            within = np.concatenate([lv[g] - lv[g].mean() for g in groups]) if groups else lv
+            extra = float(np.var(within) - np.mean(noise_var))
             est.set("tracker.level_sd", math.sqrt(max(extra, 0.0)), None, len(per),
-                    "SD of log RMS-S2S across fixations beyond sampling error")
+                    "SD of log RMS-S2S across fixations of a recording beyond sampling error")
+            if len(groups) >= 3:
+                means = np.array([lv[g].mean() for g in groups])
+                spread = float(np.var(means, ddof=1)
+                               - np.mean([np.var(lv[g]) / g.sum() for g in groups]))
+                est.set("tracker.session_level_sd", math.sqrt(max(spread, 0.0)), None,
+                        len(groups), "SD of the recordings' mean log RMS-S2S beyond their "
+                        "sampling error")
+            else:
+                est.keep("tracker.session_level_sd",
+                         f"{len(groups)} recordings with 5 fixations of 150 ms (need 3)")
         est.keep("drift.tau_s", "fixations too short to see the walk relax")
         est.keep("tremor.rms_deg", "not separable from tracker noise at this rate")
     else:
         est.keep("drift.diffusion_deg2_s", f"{len(long_fix)} fixations of 150 ms (need 10)")
+    # ----- persistent drift and the tracker's noise floor, from 200 ms fixation windows
+    _windows(recs, est, rng)
     # ----- microsaccades
     fix_s = sum((b - a) / fs for _, a, b in fix)
     if len(micro) >= 10 and fix_s > 0:
@@ -457,15 +480,72 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
     return params, est
 
 
-#: (parameter, summary statistic, additive or multiplicative, exponent): estimates whose
+def _windows(recs: list[Labelled], est: Estimates, rng: np.random.Generator) -> None:
+    rows = window_rows(recs, WINDOW_S)
+    if len(rows) < 20:
+        est.keep("drift.velocity_rms_deg_s", f"{len(rows)} fixation windows of 200 ms (need 20)")
+        return
+    prev = rows[:, 5].astype(int)
+    has = prev >= 0
+    pairs = np.vstack([np.c_[rows[prev[has], 0], rows[has, 0]],
+                       np.c_[rows[prev[has], 1], rows[has, 1]]])
+    items = np.arange(len(rows))
+
+    def v_rms(idx: np.ndarray) -> float:
+        # median speed of a 2-D Gaussian velocity: 1.177 x its per-axis SD
+        return float(np.median(np.hypot(rows[idx.astype(int), 0], rows[idx.astype(int), 1]))
+                     / math.sqrt(2 * math.log(2)))
+    v, se = _boot(items, v_rms, rng)
+    est.set("drift.velocity_rms_deg_s", v, se, len(rows),
+            "straight-line fits to 200 ms fixation windows: median speed / 1.177")
+    if len(pairs) >= 20:
+        def tau_v(idx: np.ndarray) -> float:
+            pr = pairs[idx.astype(int)]
+            rk = np.argsort(np.argsort(pr, axis=0), axis=0)
+            r = float(np.corrcoef(rk.T)[0, 1])
+            return -WINDOW_S / math.log(min(max(r, 0.02), 0.98))
+        v, se = _boot(np.arange(len(pairs)), tau_v, rng)
+        est.set("drift.velocity_tau_s", v, se, len(pairs),
+                "rank correlation of the line's velocity between consecutive windows r: "
+                "-0.2 s / ln r")
+    else:
+        est.keep("drift.velocity_tau_s", f"{len(pairs)} pairs of consecutive windows (need 20)")
+    floor, upper = rows[:, 4], rows[:, 6]
+    if not (np.isfinite(floor).all() and np.isfinite(upper).all()):
+        return
+    fs = recs[0].rate_hz
+    n = int(round(WINDOW_S * fs))
+    slope = float((np.median(floor) - np.median(upper)) / math.log10(0.375 / 0.225))
+    if abs(slope) < WHITE_SLOPE:
+        w2 = float(np.sum(np.hanning(n) ** 2))
+
+        def sigma(idx: np.ndarray) -> float:
+            return math.sqrt(10 ** float(np.median(floor[idx.astype(int)])) / (2 * w2))
+        v, se = _boot(items, sigma, rng)
+        est.set("tracker.noise", "white", None, len(rows),
+                f"the noise floor is flat (log-log slope {slope:+.2f} over 0.15-0.45 of the rate)")
+        est.set("tracker.sigma_deg", v, se, len(rows),
+                "periodogram of fixation windows over 0.3-0.45 of the rate")
+        for k in ("tracker.rms_s2s_deg", "tracker.std_deg"):
+            est.values.pop(k, None)
+            est.keep(k, "the noise is white (tracker.sigma_deg)")
+
+
+#: (parameter, summary statistic, update, exponent): estimates whose
 #: measurement is biased by the measuring itself (smoothing, overlap of components) are
 #: corrected by simulation: resynthesise, measure the same way, move the parameter by
-#: the difference (indirect inference, two rounds)
+#: the difference (indirect inference, two rounds).  Updates: ``add`` the difference,
+#: ``mul`` by the ratio to the exponent, ``log10`` by 10 to the difference times the
+#: exponent (for log powers), ``lag`` by the ratio of log correlations
 CALIBRATED = (
     ("saccade.peak_time_large", "peak_time_frac", "add", 1.0),
     ("tracker.rms_s2s_deg", "rms_s2s_deg", "mul", 1.0),
     ("tracker.std_deg", "std_deg", "mul", 1.0),
-    ("drift.diffusion_deg2_s", "disp_200ms_deg", "mul", 2.0),
+    # the walk's share of fixational motion: what is left about the straight line
+    ("drift.diffusion_deg2_s", "resid_pow_5_20", "log10", 1.0),
+    ("drift.velocity_rms_deg_s", "trend_speed", "mul", 1.0),
+    ("drift.velocity_tau_s", "trend_lag1", "lag", 1.0),
+    ("tracker.sigma_deg", "pow_floor", "log10", 0.5),
     # episodes cut short by the next look point leave less time for microsaccades
     ("microsaccade.rate_hz", "small_sac_per_min", "mul", 1.0),
     ("fixation.mean_s", "large_sac_per_min", "mul", -1.0),
@@ -477,7 +557,7 @@ CALIBRATED = (
 )
 
 
-def _calibrate(params: Params, recs: list[Labelled], est: Estimates, rounds: int = 2
+def _calibrate(params: Params, recs: list[Labelled], est: Estimates, rounds: int = 3
                ) -> Params:
     from ..analysis.measure import summary
     from ..sim import simulate
@@ -486,16 +566,27 @@ def _calibrate(params: Params, recs: list[Labelled], est: Estimates, rounds: int
         return params
     target = summary(recs)
     for _ in range(rounds):
+        # a typical run: the summary statistics are medians over runs, and a few runs'
+        # own noise levels would pull the calibration their way
+        typical = params.replace(**{"tracker.session_level_sd": 0.0})
         synth = [Labelled.from_recording(simulate(float(r.t[-1] - r.t[0]), seed=i + 1,
-                                                  params=params)) for i, r in enumerate(recs)]
+                                                  params=typical)) for i, r in enumerate(recs)]
         got = summary(synth)
         changes = {}
         for dotted, stat, how, power in todo:
             g, t = got[stat], target[stat]
-            if not (math.isfinite(g) and math.isfinite(t)) or g == 0:
+            if not (math.isfinite(g) and math.isfinite(t)) or (how == "mul" and g == 0):
                 continue
             cur = est.values[dotted].value
-            new = cur + (t - g) if how == "add" else cur * (t / g) ** power
+            if how == "add":
+                new = cur + (t - g)
+            elif how == "log10":
+                new = cur * 10 ** ((t - g) * power)
+            elif how == "lag":      # a correlation r ~ exp(-lag / tau)
+                lg, lt = (math.log(min(max(v, 0.02), 0.98)) for v in (g, t))
+                new = cur * lg / lt
+            else:
+                new = cur * (t / g) ** power
             changes[dotted] = new
         refused = Estimates()
         trial = _apply(params, changes, refused)

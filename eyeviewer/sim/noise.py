@@ -275,6 +275,19 @@ def ou_sos(diffusion: float, tau_s: float, fs_hz: float) -> NDArray[np.float64]:
     return np.array([[g, 0.0, 0.0, 1.0, -rho, 0.0]])
 
 
+def persistent_sos(velocity_rms: float, velocity_tau_s: float, tau_s: float, fs_hz: float
+                   ) -> NDArray[np.float64]:
+    """Position whose velocity is an Ornstein-Uhlenbeck process (RMS ``velocity_rms``,
+    correlation time ``velocity_tau_s``), itself relaxing with ``tau_s``:
+    ``v_n = rho_v v_{n-1} + velocity_rms sqrt(1 - rho_v^2) e_n``,
+    ``x_n = rho_x x_{n-1} + v_n / fs``, for unit-variance ``e``.
+    """
+    rv = np.exp(-1.0 / (velocity_tau_s * fs_hz))
+    rx = np.exp(-1.0 / (tau_s * fs_hz))
+    g = velocity_rms * np.sqrt(1.0 - rv * rv) / fs_hz
+    return np.array([[g, 0.0, 0.0, 1.0, -(rv + rx), rv * rx]])
+
+
 def band_sos(rms: float, f_lo_hz: float, f_hi_hz: float, fs_hz: float) -> NDArray[np.float64]:
     """Second-order Butterworth band-pass whose output has RMS ``rms`` for unit white input."""
     sos = ss.butter(2, [f_lo_hz, f_hi_hz], btype="bandpass", fs=fs_hz, output="sos")

@@ -233,6 +233,10 @@ class TrackerParams(_Group):
                            "s a unit Ornstein-Uhlenbeck process (trackers are noisier in some "
                            "gaze directions and moments than others)")
     level_tau_s: float = _num(2.0, 0.01, 100.0, "s", "relaxation time of the noise level")
+    session_level_sd: float = _num(0.0, 0.0, 2.0, "log units",
+                                   "the noise level of a whole run (a participant and a "
+                                   "calibration): the noise is scaled by exp(session_level_sd z), "
+                                   "z ~ N(0, 1) drawn once per seed")
     resolution_deg: float = _num(0.0, 0.0, 1.0, "deg",
                                  "reported gaze is rounded to this step (EyeLink: 0.1 px); "
                                  "0: not rounded")
@@ -294,6 +298,12 @@ class DriftParams(_Group):
     corner_hz: float | None = _num(None, 0.5, 500.0, "Hz",
                                    "first-order low-pass on the walk (smoother drift, steeper "
                                    "spectrum above it); default none", optional=True)
+    velocity_rms_deg_s: float = _num(0.0, 0.0, 20.0, "deg/s",
+                                     "persistent drift: RMS per axis of a drift velocity that "
+                                     "varies slowly (an Ornstein-Uhlenbeck process), added to "
+                                     "the walk; 0: off")
+    velocity_tau_s: float = _num(0.2, 0.01, 10.0, "s",
+                                 "persistent drift: correlation time of the drift velocity")
 
 
 @dataclass(frozen=True)

@@ -36,8 +36,8 @@ from .distributions import truncated_normal, truncated_normal_mean
 from .geometry import amplitude_deg_scalar as amplitude_deg
 from scipy.signal import sosfilt
 
-from .noise import (NoiseProcess, band_sos, coloured_filter, ou_sos, steady_state_zi,
-                    tilt_filter_sos)
+from .noise import (NoiseProcess, band_sos, coloured_filter, ou_sos, persistent_sos,
+                    steady_state_zi, tilt_filter_sos)
 from .params import Params, jitter_band_hz
 from .recording import LABELS, Recording, SampleBlock, build_events
 from .saccade import beta_profile, pso_response, quintic
@@ -51,7 +51,7 @@ __all__ = ["EyeState", "Simulator", "simulate", "OPEN", "FIX", "SAC", "BLINK", "
 #: child at its index, so the earlier ones stay what they were)
 STREAMS = ("timeline", "source", "blink", "jitter_x", "jitter_y", "pupil", "period", "tracker",
            "micro", "pso", "corrective", "drift_x", "drift_y", "tremor_x", "tremor_y",
-           "dropout", "tracker_colour", "profile", "tracker_level")
+           "dropout", "tracker_colour", "profile", "tracker_level", "drift_vx", "drift_vy", "session")
 
 
 @dataclass(frozen=True)
@@ -111,6 +111,13 @@ def _drift_filter(p: Params) -> tuple[NDArray[np.float64], int]:
         from scipy.signal import butter
         sos = np.vstack([sos, butter(1, min(d.corner_hz, 0.45 * fs), fs=fs, output="sos")])
     return sos, int(math.ceil(5.0 * d.tau_s * fs))
+
+
+def _persistent_filter(p: Params) -> tuple[NDArray[np.float64], int]:
+    d = p.drift
+    fs = p.clock.noise_rate_hz
+    return (persistent_sos(d.velocity_rms_deg_s, d.velocity_tau_s, d.tau_s, fs),
+            int(math.ceil(5.0 * max(d.tau_s, d.velocity_tau_s) * fs)))
 
 
 def _tremor_filter(p: Params) -> tuple[NDArray[np.float64], int]:
@@ -189,6 +196,9 @@ class Simulator:
         dsos, dsettle = _drift_filter(p)
         self._dx = NoiseProcess(dsos, fs, self._rng["drift_x"], dsettle)
         self._dy = NoiseProcess(dsos, fs, self._rng["drift_y"], dsettle)
+        vsos, vsettle = _persistent_filter(p)
+        self._vx = NoiseProcess(vsos, fs, self._rng["drift_vx"], vsettle)
+        self._vy = NoiseProcess(vsos, fs, self._rng["drift_vy"], vsettle)
         tsos, tsettle = _tremor_filter(p)
         self._tx = NoiseProcess(tsos, fs, self._rng["tremor_x"], tsettle)
         self._ty = NoiseProcess(tsos, fs, self._rng["tremor_y"], tsettle)
@@ -198,7 +208,8 @@ class Simulator:
         self._level = NoiseProcess(ou_sos(1.0 / tr.level_tau_s, tr.level_tau_s, lfs), lfs,
                                    self._rng["tracker_level"], int(5 * tr.level_tau_s * lfs))
         self._procs = (self._jx, self._jy, self._pupil, self._dx, self._dy, self._tx, self._ty,
-                       self._level)
+                       self._level, self._vx, self._vy)
+        self._session_z = float(self._rng["session"].standard_normal())
         self._periods = _Buffered(self._rng["period"])
         self._tracker = _Buffered(self._rng["tracker"])
         self._colour_zi: NDArray[np.float64] | None = None
@@ -214,8 +225,12 @@ class Simulator:
 
     def _drift_at(self, t_ns: int) -> tuple[float, float]:
         """The drift process at ``t_ns`` (0 when drift is off)."""
-        if not self._params.drift.enabled:
+        d = self._params.drift
+        if not d.enabled:
             return 0.0, 0.0
+        if d.velocity_rms_deg_s > 0:
+            return (self._dx.at_one(t_ns) + self._vx.at_one(t_ns),
+                    self._dy.at_one(t_ns) + self._vy.at_one(t_ns))
         return self._dx.at_one(t_ns), self._dy.at_one(t_ns)
 
     @property
@@ -266,6 +281,9 @@ class Simulator:
             sos = _drift_filter(params)[0]
             self._dx.set_filter(sos, self._t_ns)
             self._dy.set_filter(sos, self._t_ns)
+            sos = _persistent_filter(params)[0]
+            self._vx.set_filter(sos, self._t_ns)
+            self._vy.set_filter(sos, self._t_ns)
         if params.tremor != old.tremor:
             sos = _tremor_filter(params)[0]
             self._tx.set_filter(sos, self._t_ns)
@@ -283,7 +301,8 @@ class Simulator:
         """The noise processes by stream name, to read (advancing is the simulator's job)."""
         return {"jitter_x": self._jx, "jitter_y": self._jy, "pupil": self._pupil,
                 "drift_x": self._dx, "drift_y": self._dy, "tremor_x": self._tx,
-                "tremor_y": self._ty, "tracker_level": self._level}
+                "tremor_y": self._ty, "tracker_level": self._level,
+                "drift_vx": self._vx, "drift_vy": self._vy}
 
     def set_source(self, source: LookPointSource) -> None:
         """Switch the look point source; the next look point comes from it."""
@@ -380,6 +399,9 @@ class Simulator:
             if fix.any():
                 x[fix] += self._dx.at_index(gi)[fix] - col("dx")[fix]
                 y[fix] += self._dy.at_index(gi)[fix] - col("dy")[fix]
+                if p.drift.velocity_rms_deg_s > 0:
+                    x[fix] += self._vx.at_index(gi)[fix]
+                    y[fix] += self._vy.at_index(gi)[fix]
         if p.jitter.enabled and p.jitter.sigma_deg > 0:
             x += p.jitter.sigma_deg * self._jx.at_index(gi)
             y += p.jitter.sigma_deg * self._jy.at_index(gi)
@@ -435,9 +457,13 @@ class Simulator:
             self._colour_zi = np.moveaxis(zi, 1, -1)
             if tr.level_sd > 0:
                 e *= self._noise_level(t)
+            if tr.session_level_sd > 0:
+                e *= math.exp(tr.session_level_sd * self._session_z)
             xt, yt = x + e[0], y + e[1]
         elif tr.enabled and tr.sigma_deg > 0:
             sd = tr.sigma_deg * self._noise_level(t) if tr.level_sd > 0 else tr.sigma_deg
+            if tr.session_level_sd > 0:
+                sd = sd * math.exp(tr.session_level_sd * self._session_z)
             xt = x + sd * z[:, 0]
             yt = y + sd * z[:, 1]
         else:

@@ -140,6 +140,49 @@ def test_drift_diffusion_constant_from_the_mean_squared_displacement():
     assert abs(np.mean(d ** 2) - expect) < 4 * se
 
 
+def _ar1_lag_se(phi, k, n):
+    """Bartlett's SE of the lag-k autocorrelation of an AR(1) series (coefficient phi, n values)."""
+    var = ((1 + phi ** 2) * (1 - phi ** (2 * k)) / (1 - phi ** 2) - 2 * k * phi ** (2 * k)) / n
+    return math.sqrt(var)
+
+
+def test_persistent_drift_velocity_rms_and_correlation_time():
+    """The persistent drift's velocity (the walk off, no relaxation to speak of) has the
+    set RMS per axis and the autocorrelation exp(-lag / tau_v) of an OU process."""
+    sv, tv = 0.5, 0.2
+    p = quiet(**{"drift.enabled": True, "drift.diffusion_deg2_s": 0.0, "drift.tau_s": 100.0,
+                 "drift.velocity_rms_deg_s": sv, "drift.velocity_tau_s": tv,
+                 "sampling.clock": "grid", "sampling.jitter_ms": 0.0})
+    T, fs = 400.0, 1000.0
+    rec = simulate(T, params=p, source=SequenceSource([LookPoint(0, 0, 10 * T)]), seed=8)
+    c = rec.to_columns()
+    v = np.diff(c["x_clean"]) * fs
+    n_eff = T / (2 * tv)                       # independent stretches of the velocity
+    assert abs(np.mean(v ** 2) / sv ** 2 - 1) < 4 * math.sqrt(2 / n_eff)
+    k = int(0.1 * fs)
+    r = np.corrcoef(v[:-k], v[k:])[0, 1]
+    phi = math.exp(-1 / (tv * fs))
+    assert abs(r - math.exp(-0.1 / tv)) < 4 * _ar1_lag_se(phi, k, v.size)
+
+
+def test_session_noise_level_varies_between_seeds_not_within():
+    """tracker.session_level_sd: each seed's noise SD is sigma exp(sd z), z ~ N(0, 1) once
+    per run: the log SD across 40 seeds is sd (to 4 of its SEs), and a run keeps one level."""
+    sd, sigma = 0.5, 0.05
+    p = quiet(**{"tracker.enabled": True, "tracker.sigma_deg": sigma,
+                 "tracker.session_level_sd": sd})
+    logs, halves = [], []
+    for seed in range(40):
+        c = simulate(2.0, params=p, seed=seed).to_columns()
+        e = (c["x_coordinate"] - c["x_clean"])[np.isfinite(c["x_coordinate"])]
+        logs.append(math.log(np.std(e)))
+        halves.append(math.log(np.std(e[: e.size // 2]) / np.std(e[e.size // 2:])))
+    assert abs(np.std(logs, ddof=1) - sd) < 4 * sd / math.sqrt(2 * 39)
+    assert abs(np.median(logs) - math.log(sigma)) < 4 * 1.25 * sd / math.sqrt(40)
+    # within a run: halves differ only by sampling (about 1 / sqrt(n / 2) each)
+    assert np.std(halves) < 0.1
+
+
 def test_microsaccade_rate_amplitude_and_main_sequence():
     rate, med = 1.5, 0.3
     p = quiet(**{"microsaccade.enabled": True, "microsaccade.rate_hz": rate,
