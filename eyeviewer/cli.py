@@ -162,29 +162,39 @@ def _size(text: str) -> tuple[int, int]:
 
 
 # ---------------------------------------------------------------- commands
-#: the most samples one `simulate` run holds in memory (about 390 bytes each)
-MAX_SAMPLES = 50_000_000
+def _progress_bar(total_s: float, what: str) -> tuple[Callable[[float], None] | None,
+                                                       Callable[[], None]]:
+    """A tqdm bar on stderr when it is a terminal (none in pipes and logs)."""
+    if not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+    bar = tqdm(total=round(total_s, 3), unit="s", desc=what, leave=False, file=sys.stderr,
+               bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} s "
+                          "[{elapsed}<{remaining}]")
+
+    def update(done_s: float) -> None:
+        bar.update(round(done_s, 3) - bar.n)
+    return update, bar.close
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from .io.atomic import OutputError, check_writable_dir
-    from .io.gaze import GazeWriteError, write_gaze
-    from .sim import simulate
+    from .io.gaze import GazeWriteError
+    from .pipelines.simulate import SimulateError, SimulateRequest, check_request, run_simulate
     params, source = model_from_args(args)
-    n = args.duration * params.sampling.rate_hz
-    if n > MAX_SAMPLES:
-        raise CLIError(f"--duration {args.duration:g} s at {params.sampling.rate_hz:g} Hz is "
-                       f"{n / 1e6:.1f} M samples; allowed: up to {MAX_SAMPLES / 1e6:.0f} M in one "
-                       f"run (about 20 GB of memory); split the run with different --seed values")
+    req = SimulateRequest(args.duration, Path(args.out), params, source, seed=args.seed,
+                          fmt=args.format, subject=args.subject, overwrite=args.overwrite)
     try:
-        check_writable_dir(Path(args.out))
-    except OutputError as e:
-        raise CLIError(f"--out {args.out}: {e}") from None
-    rec = simulate(args.duration, seed=args.seed, params=params, source=source)
-    try:
-        paths = write_gaze(rec, Path(args.out), fmt=args.format, subject=args.subject)
+        check_request(req)
+        update, close = _progress_bar(args.duration, "simulate")
+        try:
+            paths = run_simulate(req, update)
+        finally:
+            close()
+    except SimulateError as e:
+        raise CLIError(str(e)) from None
     except GazeWriteError as e:
-        raise CLIError(f"--out {args.out}: {e}") from None
+        raise CLIError(str(e) if str(e).startswith("--out") else f"--out {args.out}: {e}"
+                       ) from None
     for p in paths:
         print(p)
     return 0
@@ -250,6 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--format", choices=("bids", "csv", "asc"), default="bids",
                    help="bids (default), csv, or asc (EyeLink-style ASCII)")
     p.add_argument("--subject", default="01", help="BIDS subject label (default 01)")
+    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
     add_model_options(p)
     p.set_defaults(func=cmd_simulate)
 

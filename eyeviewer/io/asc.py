@@ -46,14 +46,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..sim import geometry
 from ..sim.geometry import amplitude_deg
-from ..sim.recording import NS, Recording
+from ..sim.recording import NS, Recording, SampleBlock
 from .atomic import atomic_file
+from .bids import bids_stem, gaze_names
+from .textfmt import Fixed, format_rows, row_lengths
+
+if TYPE_CHECKING:
+    from .gaze import GazeMeta
 
 
 @dataclass(frozen=True)
@@ -89,78 +95,123 @@ def _fmt(v: float, dec: int, na: str = ".") -> str:
     return na if not np.isfinite(v) else f"{v:.{dec}f}"
 
 
-def _sample_lines(t_ms: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.float64],
-                  pupil: NDArray[np.float64]) -> list[str]:
-    def col(v: NDArray[np.float64], dec: int, na: str) -> NDArray[np.str_]:
-        out = np.char.mod(f"%.{dec}f", np.nan_to_num(v))
-        bad = ~np.isfinite(v)
-        if bad.any():
-            out[bad] = na
-        return out
-    rows = np.char.add(np.char.mod("%.3f", t_ms), "\t")
-    rows = np.char.add(rows, col(x, 1, "."))
-    rows = np.char.add(np.char.add(rows, "\t"), col(y, 1, "."))
-    rows = np.char.add(np.char.add(rows, "\t"), col(pupil, 3, "0.0"))
-    return np.char.add(rows, "\t...").tolist()
+def _ms(t_ms: float) -> str:
+    """A time in ms with 3 decimals, rounded exactly as the sample lines are
+    (:mod:`eyeviewer.io.textfmt`), so an event's times match its samples' times."""
+    q = round(abs(t_ms) * 1000.0)
+    return f"{'-' if t_ms < 0 else ''}{q // 1000}.{q % 1000:03d}"
 
 
-def asc_lines(rec: Recording, screen: Screen = DEFAULT_SCREEN) -> list[str]:
-    """The lines of the ASC file of ``rec`` (without newlines)."""
-    from .. import __version__
-    c = rec.samples.cols
-    t_ns = c["t_ns"]
-    t_ms = t_ns / 1e6
-    dist = rec.params.geometry.plane_distance_m
-    rate = rec.params.sampling.rate_hz
-    period_ms = 1000.0 / rate
-    xp, yp = deg_to_pixels(c["x"], c["y"], screen, dist)
-    pupil = c["pupil_tracked"]
-    resx, resy = pixels_per_degree(screen, dist)
-    w1, h1 = screen.width_px - 1, screen.height_px - 1
-    t0 = f"{t_ms[0]:.3f}" if t_ms.size else "0.000"
-    geom = (f"{screen.width_px} x {screen.height_px} px, {screen.width_m:.3f} x "
-            f"{screen.height_m:.3f} m, distance {dist:.3f} m")
-    head = [
-        f"** CONVERTED FROM eyeviewer {__version__} synthetic recording (no EDF file)",
-        "** TYPE: EDF_FILE BINARY EVENT SAMPLE TAGGED",
-        f"** RECORDED BY eyeviewer {__version__} (synthetic data, EyeLink-style ASC)",
-        f"** SCREEN: {geom}",
-        "** MAPPING: x_px = W/2 + D tan(x_deg) W_px/W_m, y_px = H/2 - D tan(y_deg) H_px/H_m",
-        "**",
-        "",
-        f"MSG\t{t0} DISPLAY_COORDS 0 0 {w1} {h1}",
-        f"MSG\t{t0} RECCFG CR {int(round(rate))} 0 0 R",
-        f"MSG\t{t0} GAZE_COORDS 0.00 0.00 {w1:.2f} {h1:.2f}",
-        f"MSG\t{t0} EYEVIEWER_SCREEN {screen.width_px} {screen.height_px} {screen.width_m:.4f} "
-        f"{screen.height_m:.4f} {dist:.4f}",
-        f"MSG\t{t0} EYEVIEWER_SEED {rec.seed}",
-        f"MSG\t{t0} EYEVIEWER_SOURCE {rec.source}",
-        f"MSG\t{t0} EYEVIEWER_UNITS gaze px (see SCREEN), pupil diameter mm, time ms",
-        f"START\t{t0} \tRIGHT\tSAMPLES\tEVENTS",
-        "PRESCALER\t1",
-        "VPRESCALER\t1",
-        "PUPIL\tDIAMETER",
-        f"EVENTS\tGAZE\tRIGHT\tRATE\t{rate:.2f}\tTRACKING\tCR\tFILTER\t0",
-        f"SAMPLES\tGAZE\tRIGHT\tRATE\t{rate:.2f}\tTRACKING\tCR\tFILTER\t0",
-    ]
-    samples = _sample_lines(t_ms, xp, yp, pupil)
-    # events -> (index of first sample, index of last sample)
-    before: dict[int, list[str]] = {}
-    after: dict[int, list[str]] = {}
-    xc, yc = c["x_clean"], c["y_clean"]
-    for onset, dur, kind in rec.events:
+def _end_ns(event: tuple[float, float, str]) -> int:
+    return int(round((event[0] + event[1]) * NS))
+
+
+class AscWriter:
+    """Writes an ASC file from sample blocks and completed events, as they come.
+
+    Samples are held until the events that cover them are known (:meth:`settle`),
+    so memory is bounded by the longest event plus one block, whatever the
+    duration.  The bytes do not depend on how samples and events were handed in.
+    """
+
+    _KEYS = ("t_ns", "xp", "yp", "pupil", "xc", "yc")
+
+    def __init__(self, fh: IO[str], meta: "GazeMeta | Recording",
+                 screen: Screen = DEFAULT_SCREEN) -> None:
+        self.fh = fh
+        self.meta = meta
+        self.screen = screen
+        self.dist = meta.params.geometry.plane_distance_m
+        self.period_ms = 1000.0 / meta.params.sampling.rate_hz
+        self._buf: dict[str, NDArray[Any]] = {k: np.zeros(0) for k in self._KEYS}
+        self._buf["t_ns"] = np.zeros(0, np.int64)
+        self._events: list[tuple[float, float, str]] = []
+        self._settled = -1
+        self._started = False
+        self._t_end: str | None = None
+
+    def add(self, block: SampleBlock) -> None:
+        """Append samples (in time order); they are written once settled."""
+        if not len(block):
+            return
+        c = block.cols
+        xp, yp = deg_to_pixels(c["x"], c["y"], self.screen, self.dist)
+        new = {"t_ns": c["t_ns"], "xp": xp, "yp": yp, "pupil": c["pupil_tracked"],
+               "xc": c["x_clean"], "yc": c["y_clean"]}
+        self._buf = {k: np.concatenate([self._buf[k], new[k]]) for k in self._KEYS}
+
+    def settle(self, events: Sequence[tuple[float, float, str]], settled_ns: int) -> None:
+        """``events`` are complete (in order, ending at or before ``settled_ns``), and
+        no other event ends before ``settled_ns``: write the samples before it."""
+        self._events += list(events)
+        self._emit(settled_ns)
+        self._settled = max(self._settled, int(settled_ns))
+
+    def close(self, events: Sequence[tuple[float, float, str]]) -> None:
+        """Write what is left; ``events``: all events of the recording (those not
+        settled yet are taken from it)."""
+        self._events += [e for e in events if _end_ns(e) > self._settled]
+        self._emit(None)
+        t_end = self._t_end or self._t0
+        resx, resy = pixels_per_degree(self.screen, self.dist)
+        self.fh.write(f"END\t{t_end} \tSAMPLES\tEVENTS\tRES\t{resx:.2f}\t{resy:.2f}\n")
+
+    # ---------------------------------------------------------------- output
+    def _header(self) -> None:
+        from .. import __version__
+        meta, screen, dist = self.meta, self.screen, self.dist
+        rate = meta.params.sampling.rate_hz
+        t = self._buf["t_ns"]
+        self._t0 = t0 = _ms(t[0] / 1e6) if t.size else "0.000"
+        w1, h1 = screen.width_px - 1, screen.height_px - 1
+        geom = (f"{screen.width_px} x {screen.height_px} px, {screen.width_m:.3f} x "
+                f"{screen.height_m:.3f} m, distance {dist:.3f} m")
+        head = [
+            f"** CONVERTED FROM eyeviewer {__version__} synthetic recording (no EDF file)",
+            "** TYPE: EDF_FILE BINARY EVENT SAMPLE TAGGED",
+            f"** RECORDED BY eyeviewer {__version__} (synthetic data, EyeLink-style ASC)",
+            f"** SCREEN: {geom}",
+            "** MAPPING: x_px = W/2 + D tan(x_deg) W_px/W_m, y_px = H/2 - D tan(y_deg) H_px/H_m",
+            "**",
+            "",
+            f"MSG\t{t0} DISPLAY_COORDS 0 0 {w1} {h1}",
+            f"MSG\t{t0} RECCFG CR {int(round(rate))} 0 0 R",
+            f"MSG\t{t0} GAZE_COORDS 0.00 0.00 {w1:.2f} {h1:.2f}",
+            f"MSG\t{t0} EYEVIEWER_SCREEN {screen.width_px} {screen.height_px} "
+            f"{screen.width_m:.4f} {screen.height_m:.4f} {dist:.4f}",
+            f"MSG\t{t0} EYEVIEWER_SEED {meta.seed}",
+            f"MSG\t{t0} EYEVIEWER_SOURCE {meta.source}",
+            f"MSG\t{t0} EYEVIEWER_UNITS gaze px (see SCREEN), pupil diameter mm, time ms",
+            f"START\t{t0} \tRIGHT\tSAMPLES\tEVENTS",
+            "PRESCALER\t1",
+            "VPRESCALER\t1",
+            "PUPIL\tDIAMETER",
+            f"EVENTS\tGAZE\tRIGHT\tRATE\t{rate:.2f}\tTRACKING\tCR\tFILTER\t0",
+            f"SAMPLES\tGAZE\tRIGHT\tRATE\t{rate:.2f}\tTRACKING\tCR\tFILTER\t0",
+        ]
+        self.fh.write("\n".join(head) + "\n")
+        self._started = True
+
+    def _event_lines(self, ev: tuple[float, float, str], cut: int
+                     ) -> tuple[int, int, str, str] | None:
+        """(first, last sample index in the buffer, start line, end line) of ``ev``."""
+        onset, dur, kind = ev
         if kind not in _START:
             # EyeLink's parser has no PSO event: its samples lie between ESACC and
             # SFIX, as in a real ASC file; the BIDS and CSV exports label them.
-            continue
+            return None
+        b = self._buf
+        t_ns = b["t_ns"][:cut]
         a_ns, b_ns = int(round(onset * NS)), int(round((onset + dur) * NS))
         i = int(np.searchsorted(t_ns, a_ns, side="left"))
         j = int(np.searchsorted(t_ns, b_ns, side="left")) - 1   # samples in [onset, end)
         if j < i:
-            continue
-        s, e = f"{t_ms[i]:.3f}", f"{t_ms[j]:.3f}"
-        d = f"{t_ms[j] - t_ms[i] + period_ms:.3f}"
-        before.setdefault(i, []).append(f"{_START[kind]} R   {s}")
+            return None
+        t_i, t_j = t_ns[i] / 1e6, t_ns[j] / 1e6
+        s, e = _ms(t_i), _ms(t_j)
+        d = f"{t_j - t_i + self.period_ms:.3f}"
+        xp, yp, pupil, xc, yc = b["xp"], b["yp"], b["pupil"], b["xc"], b["yc"]
+        start = f"{_START[kind]} R   {s}"
         if kind == "fixation":
             sel = slice(i, j + 1)
             with np.errstate(invalid="ignore"):
@@ -181,35 +232,63 @@ def asc_lines(rec: Recording, screen: Screen = DEFAULT_SCREEN) -> list[str]:
                    f"{_fmt(xp[j], 1)}\t{_fmt(yp[j], 1)}\t{amp:.2f}\t{pv:.0f}")
         else:
             end = f"EBLINK R {s}\t{e}\t{d}"
-        after.setdefault(j, []).append(end)
-    body: list[str] = []
-    for k, line in enumerate(samples):
-        if k in before:
-            body += before[k]
-        body.append(line)
-        if k in after:
-            body += after[k]
-    t_end = f"{t_ms[-1]:.3f}" if t_ms.size else t0
-    tail = [f"END\t{t_end} \tSAMPLES\tEVENTS\tRES\t{resx:.2f}\t{resy:.2f}"]
-    return head + body + tail
+        return i, j, start, end
+
+    def _emit(self, until_ns: int | None) -> None:
+        if not self._started:
+            if until_ns is not None and not self._buf["t_ns"].size:
+                return
+            self._header()
+        b = self._buf
+        cut = (b["t_ns"].size if until_ns is None
+               else int(np.searchsorted(b["t_ns"], until_ns, side="left")))
+        if until_ns is not None and cut == 0:
+            return
+        events, self._events = self._events, []
+        inserts: list[tuple[int, int, int, str]] = []   # (row, 0 after / 1 before, seq, line)
+        for k, ev in enumerate(events):
+            found = self._event_lines(ev, cut)
+            if found is None:
+                continue
+            i, j, start, end = found
+            inserts.append((i, 1, k, start))
+            inserts.append((j + 1, 0, k, end))
+        text = format_rows([Fixed(b["t_ns"][:cut] / 1e6, 3), Fixed(b["xp"][:cut], 1, b"."),
+                            Fixed(b["yp"][:cut], 1, b"."), Fixed(b["pupil"][:cut], 3, b"0.0"),
+                            b"..."], b"\t").decode("ascii") if cut else ""
+        if inserts:
+            starts = row_lengths(text.encode("ascii")) if cut else np.zeros(1, np.int64)
+            prev = 0
+            parts = []
+            for row, _, _, line in sorted(inserts):
+                pos = int(starts[row])
+                parts.append(text[prev:pos])
+                parts.append(line + "\n")
+                prev = pos
+            parts.append(text[prev:])
+            text = "".join(parts)
+        self.fh.write(text)
+        if cut:
+            self._t_end = _ms(b["t_ns"][cut - 1] / 1e6)
+        self._buf = {k: v[cut:] for k, v in b.items()}
 
 
 def write_asc(rec: Recording, out: Path, subject: str = "01",
-              screen: Screen = DEFAULT_SCREEN) -> list[Path]:
+              screen: Screen = DEFAULT_SCREEN, stem: str | None = None) -> list[Path]:
     """Write ``rec`` as an EyeLink-style ASC file into folder ``out`` (atomically).
 
-    The file is ``sub-<subject>_task-<source>_recording-eye1.asc``; returns ``[path]``.
+    The file is ``sub-<subject>_task-<source>_recording-eye1.asc`` (or
+    ``<stem>.asc``); returns ``[path]``.
     """
-    from .gaze import bids_stem
     out = Path(out)
-    path = out / f"{bids_stem(subject, rec.source)}.asc"
-    lines = asc_lines(rec, screen)
+    path = out / gaze_names("asc", stem if stem is not None else bids_stem(subject, rec.source))[0]
     with atomic_file(path) as tmp:
         with open(tmp, "w", encoding="ascii", newline="\n") as fh:
-            fh.write("\n".join(lines))
-            fh.write("\n")
+            w = AscWriter(fh, rec, screen)
+            w.add(rec.samples)
+            w.close(rec.events)
     return [path]
 
 
-__all__ = ["Screen", "DEFAULT_SCREEN", "deg_to_pixels", "pixels_per_degree", "asc_lines",
+__all__ = ["Screen", "DEFAULT_SCREEN", "deg_to_pixels", "pixels_per_degree", "AscWriter",
            "write_asc"]
