@@ -24,9 +24,89 @@ class CLIError(Exception):
         self.prog = prog
 
 
+def _did_you_mean(word: str, choices: Sequence[str]) -> str:
+    """``"; did you mean 'x'?"`` for the closest of ``choices`` (difflib), or ""."""
+    import difflib
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def _wrap(text: str) -> str:
+    """A paragraph wrapped for the help (descriptions are printed as written)."""
+    import textwrap
+    return textwrap.fill(" ".join(text.split()), 79)
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Descriptions and epilogs as written; each option's default appended to its
+    help unless the help already states it (or there is none to state)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if ("%(default)" in text or "default" in text.lower() or default is None
+                or default is False or default is argparse.SUPPRESS or not action.option_strings):
+            return text
+        return text + " (default: %(default)s)"
+
+
 class _Parser(argparse.ArgumentParser):
+    """One-line errors (status 2) with close-match suggestions for typos."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", _Formatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str) -> NoReturn:  # one line, status 2
+        import re
+        m = re.match(r"argument (\S+): invalid choice: '([^']*)' \(choose from (.*)\)$", message)
+        if m:
+            choices = re.findall(r"'([^']*)'", m.group(3))
+            message = (f"argument {m.group(1)}: {m.group(2)!r} is not allowed; allowed: "
+                       f"{', '.join(choices)}{_did_you_mean(m.group(2), choices)}")
         raise CLIError(message, self.prog)
+
+    def _value_options(self) -> set[str]:
+        return {o for a in self._actions if a.nargs is None and a.option_strings
+                for o in a.option_strings}
+
+    def parse_known_args(self, args: Any = None, namespace: Any = None) -> Any:
+        # ``--size -640x360``: argparse takes the value for an option and says
+        # "expected one argument"; joined as ``--size=-640x360`` it reaches the
+        # option's own check, which says what is allowed.
+        import re
+        args = list(sys.argv[1:] if args is None else args)
+        takes = self._value_options()
+        out: list[str] = []
+        i = 0
+        while i < len(args):
+            tok = args[i]
+            if (tok in takes and i + 1 < len(args)
+                    and re.match(r"^-[0-9.]", args[i + 1]) and args[i + 1] not in takes):
+                out.append(f"{tok}={args[i + 1]}")
+                i += 2
+                continue
+            out.append(tok)
+            i += 1
+        ns, extras = super().parse_known_args(out, namespace)
+        return ns, extras
+
+    def parse_args(self, args: Any = None, namespace: Any = None) -> Any:  # type: ignore[override]
+        ns, extras = self.parse_known_args(args, namespace)
+        if extras:
+            sub = self._command_parser(ns)
+            opts = [o for a in sub._actions for o in a.option_strings] if sub else []
+            word = next((e for e in extras if e.startswith("-")), extras[0])
+            hint = _did_you_mean(word.split("=")[0], opts) if word.startswith("-") else ""
+            raise CLIError(f"unrecognized arguments: {' '.join(extras)}{hint}",
+                           sub.prog if sub else self.prog)
+        return ns
+
+    def _command_parser(self, ns: argparse.Namespace) -> "argparse.ArgumentParser | None":
+        for a in self._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                return a.choices.get(getattr(ns, "command", None) or "")
+        return self
 
 
 #: CLI option -> dotted model parameter.
@@ -64,30 +144,48 @@ def _allowed(dotted: str) -> str:
 DEFAULT_SEED = 1
 
 
-def add_model_options(p: argparse.ArgumentParser) -> None:
+def _model_default(dotted: str) -> str:
+    group, _, name = dotted.partition(".")
+    value = getattr(getattr(Params(), group), name)
+    return "on" if value is True else "off" if value is False else f"{value:g}"
+
+
+def add_model_options(p: argparse.ArgumentParser, default_source: str = "random") -> None:
     """The shared model options of every command (ARCHITECTURE.md)."""
-    g = p.add_argument_group("model")
+    from .io.presets import bundled
+    g = p.add_argument_group(
+        "model", _wrap("Parameters not given keep the preset's value (or the model's "
+                       "default, shown in brackets)."))
     g.add_argument("--seed", type=_int_range(0, 2 ** 63 - 1), default=DEFAULT_SEED,
-                   help=f"seed of every random stream (default {DEFAULT_SEED})")
-    g.add_argument("--preset", metavar="FILE.toml", help="parameters from a preset file")
+                   help="seed of every random stream: the same seed gives the same output "
+                        "(default: %(default)s)")
+    g.add_argument("--preset", metavar="NAME|FILE.toml",
+                   help="parameters from a bundled preset (" + ", ".join(bundled()) +
+                        "; `eyeviewer presets` describes them) or from a TOML file")
     g.add_argument("--source", default=None, metavar="SPEC",
-                   help="look points: " + " | ".join(SOURCE_NAMES))
+                   help=f"look points: {' | '.join(SOURCE_NAMES)} (default: {default_source}; "
+                        "freeview when the preset enables free viewing)")
     g.add_argument("--alpha", type=_number,
-                   help=f"jitter spectral exponent ({_allowed('jitter.alpha')})")
+                   help=f"jitter spectral exponent, {_allowed('jitter.alpha')} "
+                        f"[{_model_default('jitter.alpha')}]")
     g.add_argument("--f0", type=_number,
-                   help=f"jitter unity-gain frequency ({_allowed('jitter.f0_hz')})")
+                   help=f"jitter unity-gain frequency, {_allowed('jitter.f0_hz')} "
+                        f"[{_model_default('jitter.f0_hz')}]")
     g.add_argument("--sigma", type=_number,
-                   help=f"jitter white-noise SD ({_allowed('jitter.sigma_deg')})")
+                   help=f"jitter white-noise SD, {_allowed('jitter.sigma_deg')} "
+                        f"[{_model_default('jitter.sigma_deg')}]")
     g.add_argument("--tracker-sigma", type=_number,
-                   help=f"tracker noise SD ({_allowed('tracker.sigma_deg')})")
+                   help=f"tracker noise SD, {_allowed('tracker.sigma_deg')} "
+                        f"[{_model_default('tracker.sigma_deg')}]")
     g.add_argument("--rate", type=_number,
-                   help=f"sampling rate ({_allowed('sampling.rate_hz')})")
+                   help=f"sampling rate, {_allowed('sampling.rate_hz')} "
+                        f"[{_model_default('sampling.rate_hz')}]")
     g.add_argument("--jitter", action=argparse.BooleanOptionalAction, default=None,
-                   help="fixational jitter on/off")
+                   help=f"fixational jitter on/off [{_model_default('jitter.enabled')}]")
     g.add_argument("--tracker-noise", action=argparse.BooleanOptionalAction, default=None,
-                   help="eye-tracker noise on/off")
+                   help=f"eye-tracker noise on/off [{_model_default('tracker.enabled')}]")
     g.add_argument("--blinks", action=argparse.BooleanOptionalAction, default=None,
-                   help="blinks on/off")
+                   help=f"blinks on/off [{_model_default('blink.enabled')}]")
 
 
 def model_from_args(args: argparse.Namespace, default_source: str = "random",
@@ -250,25 +348,65 @@ def cmd_presets(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="eyeviewer", description=__doc__.splitlines()[0] if __doc__ else None)
-    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+DESCRIPTION = """\
+Synthetic eye movements from a procedural model (saccades on the main sequence,
+fixational jitter, blinks, pupil unrest, eye-tracker noise), as gaze data or as
+a rendered eye pair.  Without a command, the interactive viewer starts."""
 
-    p = sub.add_parser("simulate", help="synthetic gaze data (BIDS physio or CSV), no GL")
-    p.add_argument("--duration", type=_duration, required=True, metavar="S", help="seconds")
-    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+EXAMPLES = """\
+examples:
+  eyeviewer                                   the interactive viewer
+  eyeviewer simulate --duration 60 --out data/          BIDS gaze data, no GL needed
+  eyeviewer export --duration 5 --out eye.mp4 --gaze    a video and its gaze data
+  eyeviewer stimuli --trials 20 --out stimset/          a perceptual-study set
+  eyeviewer presets                                     the bundled presets
+
+`eyeviewer COMMAND --help` describes each command's options."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+    parser = _Parser(prog="eyeviewer", description=DESCRIPTION, epilog=EXAMPLES)
+    parser.add_argument("--version", action="version", version=f"eyeviewer {__version__}")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND",
+                                title="commands")
+
+    p = sub.add_parser(
+        "simulate", help="synthetic gaze data (BIDS physio, CSV or EyeLink ASC), no GL",
+        description=_wrap("Simulate tracked gaze and write it as BIDS eye-tracking physio files "
+        "(default), one CSV, or an EyeLink-style ASC file, with the ground-truth events.  "
+        "Existing files are not replaced unless --overwrite is given."),
+        epilog="examples:\n"
+        "  eyeviewer simulate --duration 60 --out data/\n"
+        "  eyeviewer simulate --duration 600 --out data/ --preset human --subject 02\n"
+        "  eyeviewer simulate --duration 10 --out data/ --format asc --rate 500")
+    p.add_argument("--duration", type=_duration, required=True, metavar="S",
+                   help="simulated seconds (more than 0, up to 604800)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (made if needed)")
     p.add_argument("--format", choices=("bids", "csv", "asc"), default="bids",
-                   help="bids (default), csv, or asc (EyeLink-style ASCII)")
-    p.add_argument("--subject", default="01", help="BIDS subject label (default 01)")
+                   help="bids: .tsv.gz + JSON sidecars; csv: one CSV with a header; asc: "
+                        "EyeLink-style ASCII (default: %(default)s)")
+    p.add_argument("--subject", default="01", metavar="LABEL",
+                   help="BIDS subject label, letters and digits (default: %(default)s)")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
     add_model_options(p)
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("export", help="video (MP4) or PNG frames rendered off-screen")
-    p.add_argument("--duration", type=_duration, required=True, metavar="S", help="seconds")
-    p.add_argument("--out", required=True, metavar="FILE.mp4|DIR/")
-    p.add_argument("--fps", type=_int_range(1, 240), default=30)
-    p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH")
+    p = sub.add_parser(
+        "export", help="video (MP4) or PNG frames rendered off-screen",
+        description=_wrap("Render the eye pair off-screen (EGL) into an MP4 video or a folder of "
+        "PNG frames, at a fixed frame rate; --gaze also writes the matching gaze data."),
+        epilog="examples:\n"
+        "  eyeviewer export --duration 5 --out eye.mp4\n"
+        "  eyeviewer export --duration 5 --out frames/ --size 640x360 --fps 60\n"
+        "  eyeviewer export --duration 10 --out eye.mp4 --gaze --preset human")
+    p.add_argument("--duration", type=_duration, required=True, metavar="S",
+                   help="seconds of video (more than 0, up to 604800)")
+    p.add_argument("--out", required=True, metavar="FILE.mp4|DIR/",
+                   help="an .mp4 file, or a folder (ending in /) for PNG frames")
+    p.add_argument("--fps", type=_int_range(1, 240), default=30, help="frames per second, 1 to 240")
+    p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH",
+                   help="frame size in pixels, 16 to 8192 each way (default: 1280x720)")
     p.add_argument("--gaze", action="store_true", help="also write the matching BIDS gaze data")
     p.add_argument("--single-eye", action="store_true", help="render one eye instead of a pair")
     p.add_argument("--look-point", action="store_true",
@@ -276,35 +414,55 @@ def build_parser() -> argparse.ArgumentParser:
     add_model_options(p)
     p.set_defaults(func=cmd_export)
 
-    p = sub.add_parser("view", help="the interactive viewer (default command)")
+    p = sub.add_parser(
+        "view", help="the interactive viewer (default command)",
+        description=_wrap("The interactive viewer: drag the look point, change the model live, "
+        "compare conditions.  Needs a display; without one, use simulate or export."),
+        epilog="examples:\n"
+        "  eyeviewer view\n"
+        "  eyeviewer view --preset human --source reading\n"
+        "  eyeviewer view --frames 60 --screenshot shot.png")
     p.add_argument("--frames", type=_int_range(), default=None, metavar="N",
-                   help="render N frames, then exit")
+                   help="render N frames, then exit (default: run until closed)")
     p.add_argument("--screenshot", metavar="PNG", help="save a screenshot of the window at the end")
-    p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH")
+    p.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH",
+                   help="window size in pixels (default: 1280x720)")
     p.add_argument("--compare", action="store_true", help="start in compare mode")
-    add_model_options(p)
+    add_model_options(p, default_source="interactive")
     p.set_defaults(func=cmd_view)
 
-    p = sub.add_parser("stimuli", help="a perceptual-study stimulus set (videos + manifest)")
-    p.add_argument("--trials", type=_int_range(1, 100_000), required=True)
-    p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--conditions", default="jitter,nojitter",
-                   help="comma-separated conditions (default jitter,nojitter)")
-    p.add_argument("--duration", type=_duration, default=5.0, metavar="S")
-    p.add_argument("--fps", type=_int_range(1, 240), default=30)
-    p.add_argument("--size", type=_size, default=(640, 360), metavar="WxH")
+    p = sub.add_parser(
+        "stimuli", help="a perceptual-study stimulus set (videos + manifest)",
+        description=_wrap("Render a stimulus set for a perceptual study: for each trial one video "
+        "per condition (or both side by side), the matching gaze data, and manifest.csv.  "
+        "Trials already complete are kept, so a rerun resumes."),
+        epilog="examples:\n"
+        "  eyeviewer stimuli --trials 20 --out stimset/\n"
+        "  eyeviewer stimuli --trials 10 --out stimset/ --conditions jitter,nojitter "
+        "--side-by-side")
+    p.add_argument("--trials", type=_int_range(1, 100_000), required=True, metavar="N",
+                   help="number of trials, 1 to 100000")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--conditions", default="jitter,nojitter", metavar="LIST",
+                   help="comma-separated conditions (default: %(default)s)")
+    p.add_argument("--duration", type=_duration, default=5.0, metavar="S",
+                   help="seconds per trial (default: %(default)s)")
+    p.add_argument("--fps", type=_int_range(1, 240), default=30, help="frames per second, 1 to 240")
+    p.add_argument("--size", type=_size, default=(640, 360), metavar="WxH",
+                   help="frame size in pixels (default: 640x360)")
     p.add_argument("--side-by-side", action="store_true", help="both conditions in one video")
-    p.add_argument("--workers", type=_int_range(1, 64), default=None)
+    p.add_argument("--workers", type=_int_range(1, 64), default=None, metavar="N",
+                   help="parallel render processes, 1 to 64 (default: the number of CPUs)")
     p.add_argument("--overwrite", action="store_true", help="redo trials already complete")
     add_model_options(p)
     p.set_defaults(func=cmd_stimuli)
 
     p = sub.add_parser("fit", help="fit the model to recordings: a preset (+ HTML report)",
-                       description="Estimate the model's parameters from one person's (or one "
+                       description=_wrap("Estimate the model's parameters from one person's (or one "
                        "tracker's) recordings, fitted together, and write them as a preset "
                        "that --preset reads.  Unlabelled recordings are segmented by an "
-                       "adaptive velocity threshold with PSO detection.",
-                       epilog="example: eyeviewer fit rec1.tsv rec2.tsv --out me.toml "
+                       "adaptive velocity threshold with PSO detection."),
+                       epilog="example:\n  eyeviewer fit rec1.tsv rec2.tsv --out me.toml "
                        "--report me.html")
     p.add_argument("recordings", nargs="+", metavar="RECORDING",
                    help="BIDS physio (.tsv.gz), CSV/TSV with time, x, y [, label], EyeLink "
@@ -312,16 +470,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="PRESET.toml", help="the fitted preset")
     p.add_argument("--report", metavar="REPORT.html", help="also write an HTML report")
     p.add_argument("--base", default="human", metavar="PRESET",
-                   help="preset whose values undetermined parameters keep (default human)")
+                   help="preset whose values undetermined parameters keep (default: %(default)s)")
     p.add_argument("--strict", action="store_true",
                    help="fail if any parameter cannot be determined from the data")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
-    p.add_argument("--screen-px", metavar="WxH", help="pixel data: screen size in pixels")
-    p.add_argument("--screen-m", metavar="WxH", help="pixel data: screen size in metres")
-    p.add_argument("--distance-m", type=_number, metavar="M", help="pixel data: eye distance")
+    p.add_argument("--screen-px", metavar="WxH", help="pixel data: screen size in pixels, e.g. 1920x1080")
+    p.add_argument("--screen-m", metavar="WxH", help="pixel data: screen size in metres, e.g. 0.53x0.30")
+    p.add_argument("--distance-m", type=_number, metavar="M", help="pixel data: eye-to-screen distance in metres")
     p.set_defaults(func=cmd_fit)
 
-    p = sub.add_parser("presets", help="list the bundled presets")
+    p = sub.add_parser("presets", help="list the bundled presets",
+                       description="List the bundled presets (names for --preset) with their "
+                       "descriptions.",
+                       epilog="example:\n  eyeviewer simulate --duration 60 --out data/ "
+                       "--preset human")
     p.set_defaults(func=cmd_presets)
     return parser
 
@@ -329,7 +491,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
-    if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
+    if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help", "--version"):
         argv = ["view", *argv]
     try:
         args = parser.parse_args(argv)

@@ -59,7 +59,7 @@ class GazeWriteError(OSError):
 
 
 #: rows per formatted and compressed block (about 6 MB of text)
-BLOCK_ROWS = 1 << 16
+BLOCK_ROWS = 1 << 15
 #: compression level of the ``.tsv.gz`` files (fast; the ratio is within a few % of level 6)
 GZIP_LEVEL = 1
 
@@ -161,7 +161,7 @@ class _BlockFile:
         self._compress = compress
         self._pool = pool
         self._inflight: collections.deque[Future[tuple[bytes, bytes]]] = collections.deque()
-        self._limit = 2 * workers          # blocks in flight: bounds the memory
+        self._limit = workers + 1          # blocks in flight: bounds the memory
         self._crc = 0
         self._size = 0
         if compress:

@@ -43,11 +43,28 @@ def parse_preset(text: str, origin: str = "preset") -> Params:
         raise PresetError(str(e)) from None
 
 
+def find_preset(name: str | Path) -> Path:
+    """The file of a preset: an existing path, or a bundled preset's name.
+
+    Raises :class:`PresetError` naming the bundled presets (and the closest one
+    to a misspelt name) when ``name`` is neither.
+    """
+    p = Path(name)
+    if p.exists():
+        return p
+    presets = bundled()
+    if not p.suffix and str(name) in presets:
+        return presets[str(name)]
+    import difflib
+    close = difflib.get_close_matches(p.stem if p.suffix == ".toml" else str(name),
+                                      list(presets), n=1, cutoff=0.6)
+    hint = f"did you mean {close[0]!r}? " if close else ""
+    raise PresetError(f"no such file or bundled preset; {hint}bundled: {', '.join(presets)}")
+
+
 def load_preset(path: str | Path) -> Params:
     """Params from a preset file, or a bundled preset by name (see :func:`bundled`)."""
-    p = Path(path)
-    if not p.exists() and not p.suffix and (bp := bundled().get(str(path))) is not None:
-        p = bp
+    p = find_preset(path)
     try:
         text = p.read_text(encoding="utf-8-sig")
     except OSError as e:

@@ -51,6 +51,20 @@ def _int3() -> NDArray[np.void]:
     return _LUTS[("int3", "")]
 
 
+def _signed3() -> NDArray[np.void]:
+    """Sign and a 3-digit integer part with its leading zeros blanked:
+    ``"\\0\\0\\05"`` for 5 (item ``5``), ``"\\0-12"`` for -12 (item ``1000 + 12``)."""
+    if ("signed3", "") not in _LUTS:
+        digits = _lut(3, "int")
+        out = np.zeros((2000, 4), np.uint8)
+        out[:, 1:] = np.concatenate([digits, digits])
+        for v in range(1000):   # the minus sign right before the first digit kept
+            first = int(np.flatnonzero(digits[v])[0])
+            out[1000 + v, first] = 45
+        _LUTS[("signed3", "")] = out.view("V4").ravel()
+    return _LUTS[("signed3", "")]
+
+
 @dataclass(frozen=True)
 class Fixed:
     """A float column written with ``decimals`` digits; NaN written ``na``."""
@@ -148,6 +162,7 @@ def format_rows(columns: Sequence[Column], sep: bytes) -> bytes:
     m = np.empty((n, width), np.uint8)
     m[:] = row
     int3 = _int3()
+    signed3 = _signed3()
     for kind, pos, what in plan:
         if kind == "const":
             continue
@@ -156,10 +171,10 @@ def format_rows(columns: Sequence[Column], sep: bytes) -> bytes:
             _slot(m, pos, tab.dtype.itemsize)[:] = tab.take(codes)
         else:
             ip, fr, neg, nan, d, groups, na = what
-            m[:, pos] = np.where(neg, 45, 0)
             if groups == 1:
-                _slot(m, pos + 1, 3)[:] = int3.take(ip + 1000)
+                _slot(m, pos, 4)[:] = signed3.take(ip + 1000 * neg)
             else:
+                m[:, pos] = np.where(neg, 45, 0)
                 seen = np.zeros(n, bool)
                 for g in range(groups):
                     digits = (ip // _POW10[3 * (groups - 1 - g)]) % 1000
