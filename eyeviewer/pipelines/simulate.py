@@ -66,6 +66,11 @@ def check_request(req: SimulateRequest) -> list[str]:
         check_writable_dir(req.out)
     except OutputError as e:
         raise SimulateError(f"--out {req.out}: {e}") from None
+    need = expected_bytes(req)
+    free = _free_bytes(req.out)
+    if free is not None and need > free:
+        raise SimulateError(f"--out {req.out}: the files need about {need / 1e9:.1f} GB and "
+                            f"{free / 1e9:.1f} GB are free; shorten --duration or lower --rate")
     if not req.overwrite:
         taken = existing_outputs(req.out, names)
         if taken:
@@ -73,6 +78,27 @@ def check_request(req: SimulateRequest) -> list[str]:
             raise SimulateError(f"--out {req.out}: {taken[0].name} exists{more}; give "
                                 "--overwrite to replace it")
     return names
+
+
+#: about how many bytes one sample takes in each format (a slight overestimate),
+#: so that a run the disk cannot hold is refused before it starts
+_BYTES_PER_SAMPLE = {"bids": 27, "csv": 96, "asc": 40}
+
+
+def expected_bytes(req: SimulateRequest) -> int:
+    """About how many bytes the files of ``req`` take (to refuse a run that cannot fit)."""
+    return int(req.duration_s * req.params.sampling.rate_hz * _BYTES_PER_SAMPLE[req.fmt])
+
+
+def _free_bytes(folder: Path) -> int | None:
+    import shutil
+    p = folder.absolute()
+    while not p.exists():
+        p = p.parent
+    try:
+        return shutil.disk_usage(p).free
+    except OSError:
+        return None
 
 
 def _new_events(sim: "Simulator", since_ns: int, until_ns: int

@@ -68,13 +68,15 @@ def test_simulate_csv(tmp_path):
     (["--duration", "inf"], "--duration: inf is out of range"),
     (["--source", "spiral"], "--source 'spiral' is not allowed"),
     (["--source", "script:missing.csv"], "cannot read script file"),
-    (["--preset", "missing.toml"], "--preset missing.toml: cannot read"),
-    (["--format", "xls"], "invalid choice: 'xls'"),
+    (["--preset", "missing.toml"], "--preset missing.toml: no such file or bundled preset"),
+    (["--preset", "humn"], "did you mean 'human'?"),
+    (["--format", "xls"], "--format: 'xls' is not allowed; allowed: bids, csv, asc"),
+    (["--subject", "a/b c"], "--subject 'a/b c': subject label 'a/b c' is not allowed"),
+    (["--subject", ""], "BIDS labels are letters and digits only"),
     (["--source", "interactive"], "needs the viewer"),
     (["--seed", "-1"], "--seed: -1 is out of range; allowed: 0 to"),
     (["--seed", "x"], "--seed: 'x' is not a whole number"),
     (["--rate", "2000"], "sampling.period_sd_ms = 0.5 is too large"),
-    (["--duration", "604800"], "allowed: up to 50 M in one run"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, args, needle):
     out = tmp_path / "never"
