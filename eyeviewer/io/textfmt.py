@@ -125,6 +125,8 @@ def format_rows(columns: Sequence[Column], sep: bytes) -> bytes:
     each row ending in ``\\n``.  A ``bytes`` column is a constant cell."""
     n = next(len(c.values if isinstance(c, Fixed) else c.t_ns if isinstance(c, Nanos) else c.codes)
              for c in columns if not isinstance(c, bytes))
+    if n == 0:
+        return b""
     plan: list[tuple[str, int, Any]] = []
     width = 0
     for k, col in enumerate(columns):
