@@ -458,7 +458,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_stimuli)
 
     p = sub.add_parser("fit", help="fit the model to recordings: a preset (+ HTML report)",
-                       description=_wrap("Estimate the model's parameters from one person's (or one "
+                       description=_wrap("Estimate the model's parameters from one person's (or "
+                       "one "
                        "tracker's) recordings, fitted together, and write them as a preset "
                        "that --preset reads.  Unlabelled recordings are segmented by an "
                        "adaptive velocity threshold with PSO detection."),
@@ -474,9 +475,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--strict", action="store_true",
                    help="fail if any parameter cannot be determined from the data")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
-    p.add_argument("--screen-px", metavar="WxH", help="pixel data: screen size in pixels, e.g. 1920x1080")
-    p.add_argument("--screen-m", metavar="WxH", help="pixel data: screen size in metres, e.g. 0.53x0.30")
-    p.add_argument("--distance-m", type=_number, metavar="M", help="pixel data: eye-to-screen distance in metres")
+    p.add_argument("--screen-px", metavar="WxH",
+                   help="pixel data: screen size in pixels, e.g. 1920x1080")
+    p.add_argument("--screen-m", metavar="WxH",
+                   help="pixel data: screen size in metres, e.g. 0.53x0.30")
+    p.add_argument("--distance-m", type=_number, metavar="M",
+                   help="pixel data: eye-to-screen distance in metres")
     p.set_defaults(func=cmd_fit)
 
     p = sub.add_parser("presets", help="list the bundled presets",

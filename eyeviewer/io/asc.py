@@ -88,7 +88,8 @@ def deg_to_pixels(x_deg: NDArray[np.float64], y_deg: NDArray[np.float64], screen
 def pixels_per_degree(screen: Screen, distance_m: float) -> tuple[float, float]:
     """Resolution at the screen centre (px/deg), as in EyeLink's ``RES`` fields."""
     d = distance_m * np.tan(np.radians(1.0))
-    return float(d * screen.width_px / screen.width_m), float(d * screen.height_px / screen.height_m)
+    return (float(d * screen.width_px / screen.width_m),
+            float(d * screen.height_px / screen.height_m))
 
 
 def _fmt(v: float, dec: int, na: str = ".") -> str:

@@ -275,8 +275,9 @@ class GazeStream:
                 self._table = _BlockFile(first, lambda b: _table_text(b, b"\t", b"n/a"), True,
                                          self._pool, self.threads)
             elif self.fmt == "csv":
+                header = (",".join(COLUMNS) + "\n").encode()
                 self._table = _BlockFile(first, lambda b: _table_text(b, b",", b""), False,
-                                         self._pool, self.threads, header=(",".join(COLUMNS) + "\n").encode())
+                                         self._pool, self.threads, header=header)
             else:
                 from .asc import AscWriter
                 fh = self._stack.enter_context(open(first, "w", encoding="ascii", newline="\n"))

@@ -33,7 +33,7 @@ def _lut(width: int, suppress: str) -> NDArray[np.uint8]:
     return out
 
 
-_LUTS: dict[tuple[int, str], NDArray[np.void]] = {}
+_LUTS: dict[tuple[int | str, str], NDArray[np.void]] = {}
 
 
 def _table(width: int, suppress: str = "none") -> NDArray[np.void]:

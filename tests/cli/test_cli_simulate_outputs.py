@@ -29,3 +29,17 @@ def test_subject_label_is_checked(capsys, tmp_path):
     assert cli.main(["simulate", "--duration", "1", "--out", str(tmp_path / "o"),
                      "--subject", "pilot3"]) == 0
     assert all("sub-pilot3_" in p for p in capsys.readouterr().out.split())
+
+
+def test_progress_bar_only_on_a_terminal(monkeypatch, capsys):
+    import sys
+    update, close = cli._progress_bar(10.0, "simulate")
+    assert update is None                       # capsys' stderr is not a terminal
+    close()
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    update, close = cli._progress_bar(10.0, "simulate")
+    assert update is not None
+    update(5.0)
+    update(10.0)
+    close()
+    assert "simulate" in capsys.readouterr().err
