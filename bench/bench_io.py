@@ -10,12 +10,14 @@ so that machine load hits all alike.  The goal (issue 13): the command within
 2x of the simulation, at a memory that does not grow with the duration.
 
     python bench/bench_io.py [--duration 3600] [--repeats 3] [--formats bids,csv,asc]
+                             [--compare ../an-earlier-checkout]
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -29,8 +31,8 @@ SIM = ("import sys, time\nfrom eyeviewer.sim import simulate\nt = time.perf_coun
 CLI = "import sys; from eyeviewer.cli import main; sys.exit(main(sys.argv[1:]))"
 
 
-def _run(cmd: list[str], env: dict[str, str]) -> tuple[float, float, str]:
-    """(wall s, peak RSS MB, stdout) of one child process."""
+def _run(cmd: list[str], env: dict[str, str]) -> tuple[float, float, float, str]:
+    """(wall s, CPU s, peak RSS MB, stdout) of one child process."""
     t = time.perf_counter()
     p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     out, err = p.stdout.read(), p.stderr.read()    # type: ignore[union-attr]
@@ -40,7 +42,7 @@ def _run(cmd: list[str], env: dict[str, str]) -> tuple[float, float, str]:
     if p.returncode:
         raise SystemExit(f"{' '.join(cmd)} failed: {err.decode().strip()}")
     rss_mb = usage.ru_maxrss / 1024 if sys.platform != "darwin" else usage.ru_maxrss / 2**20
-    return wall, rss_mb, out.decode()
+    return wall, usage.ru_utime + usage.ru_stime, rss_mb, out.decode()
 
 
 def main() -> None:
@@ -49,39 +51,49 @@ def main() -> None:
                     help="simulated seconds (default 3600)")
     ap.add_argument("--repeats", type=int, default=3, help="runs of each (default 3)")
     ap.add_argument("--formats", default="bids,csv,asc", help="default bids,csv,asc")
+    ap.add_argument("--compare", metavar="CHECKOUT",
+                    help="also run the command of another checkout of eyeviewer (an earlier "
+                         "version), in the same rounds")
     a = ap.parse_args()
     formats = a.formats.split(",")
-    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    sim_s: list[float] = []
-    sim_mb: list[float] = []
-    cli: dict[str, tuple[list[float], list[float], list[int]]] = {f: ([], [], []) for f in formats}
+    trees = {"": ROOT} | ({" (compare)": Path(a.compare).resolve()} if a.compare else {})
+    envs = {k: dict(os.environ, PYTHONPATH=str(root) + os.pathsep
+                    + os.environ.get("PYTHONPATH", "")) for k, root in trees.items()}
+    sim: list[tuple[float, float, float]] = []
+    cli: dict[str, list[tuple[float, float, float, float]]] = {
+        f + k: [] for k in trees for f in formats}
     n = 0
     with tempfile.TemporaryDirectory(prefix="bench_io_") as tmp:
         for _ in range(a.repeats):
-            _, mb, out = _run([sys.executable, "-c", SIM, str(a.duration)], env)
+            _, cpu, mb, out = _run([sys.executable, "-c", SIM, str(a.duration)], envs[""])
             s, count = out.split()
-            sim_s.append(float(s))
-            sim_mb.append(mb)
+            sim.append((float(s), cpu, mb))
             n = int(count)
-            for f in formats:
-                folder = Path(tmp) / f
-                wall, mb, _ = _run([sys.executable, "-c", CLI, "simulate", "--duration",
-                                    str(a.duration), "--out", str(folder), "--format", f,
-                                    "--overwrite"], env)
-                size = sum(p.stat().st_size for p in folder.iterdir())
-                cli[f][0].append(wall)
-                cli[f][1].append(mb)
-                cli[f][2].append(size)
-    base = statistics.median(sim_s)
+            for k, env in envs.items():
+                for f in formats:
+                    folder = Path(tmp) / (f + k.strip(" ()"))
+                    argv = ["simulate", "--duration", str(a.duration), "--out", str(folder),
+                            "--format", f] + ([] if k else ["--overwrite"])
+                    if k:
+                        shutil.rmtree(folder, ignore_errors=True)
+                    wall, cpu, mb, _ = _run([sys.executable, "-c", CLI, *argv], env)
+                    size = sum(p.stat().st_size for p in folder.iterdir())
+                    cli[f + k].append((wall, cpu, mb, size))
+    base = statistics.median(r[0] for r in sim)
     print(f"{a.duration:g} s simulated ({n} samples), medians of {a.repeats} runs, "
-          f"{os.cpu_count()} CPUs")
-    print(f"{'':34} {'time s':>8} {'peak MB':>8} {'output MB':>10} {'ratio':>6}")
-    print(f"{'simulate() in-process (batch)':34} {base:8.2f} {statistics.median(sim_mb):8.0f} "
-          f"{'':>10} {1.0:6.2f}")
-    for f in formats:
-        t, mb, size = (statistics.median(v) for v in cli[f])
-        print(f"{'eyeviewer simulate --format ' + f:34} {t:8.2f} {mb:8.0f} {size / 1e6:10.1f} "
-              f"{t / base:6.2f}")
+          f"{os.cpu_count()} CPUs, load average before the last run "
+          f"{os.getloadavg()[0]:.1f}")
+    print(f"{'':44} {'time s':>7} {'CPU s':>7} {'peak MB':>8} {'output MB':>10} {'ratio':>6}")
+    print(f"{'simulate() in-process (batch)':44} {base:7.2f} "
+          f"{statistics.median(r[1] for r in sim):7.2f} "
+          f"{statistics.median(r[2] for r in sim):8.0f} {'':>10} {1.0:6.2f}")
+    for name, rows in cli.items():
+        t, cpu, mb, size = (statistics.median(r[i] for r in rows) for i in range(4))
+        print(f"{'eyeviewer simulate --format ' + name:44} {t:7.2f} {cpu:7.2f} {mb:8.0f} "
+              f"{size / 1e6:10.1f} {t / base:6.2f}")
+    print("time: wall time of the command (start-up included) or of the simulate() call "
+          "(imports excluded); CPU: user + system time of the whole process; ratio: time / "
+          "the simulate() call's time")
 
 
 if __name__ == "__main__":
