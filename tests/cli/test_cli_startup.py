@@ -52,3 +52,9 @@ def test_lazy_names_still_resolve():
         sim.NoSuchName  # noqa: B018
     with pytest.raises(AttributeError):
         eyeviewer.NoSuchName  # noqa: B018
+
+
+def test_asc_writer_does_not_import_the_gaze_module():
+    """io/gaze uses io/asc; the other way round would be an import cycle."""
+    mods = _loaded("import eyeviewer.io.asc")
+    assert "eyeviewer.io.gaze" not in mods and "eyeviewer.io.bids" in mods
