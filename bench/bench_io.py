@@ -31,10 +31,14 @@ SIM = ("import sys, time\nfrom eyeviewer.sim import simulate\nt = time.perf_coun
 CLI = "import sys; from eyeviewer.cli import main; sys.exit(main(sys.argv[1:]))"
 
 
-def _run(cmd: list[str], env: dict[str, str]) -> tuple[float, float, float, str]:
-    """(wall s, CPU s, peak RSS MB, stdout) of one child process."""
+def _run(cmd: list[str], env: dict[str, str], cwd: str) -> tuple[float, float, float, str]:
+    """(wall s, CPU s, peak RSS MB, stdout) of one child process.
+
+    ``cwd`` is a neutral folder: ``python -c`` puts the working folder first on
+    the path, ahead of PYTHONPATH.
+    """
     t = time.perf_counter()
-    p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=cwd)
     out, err = p.stdout.read(), p.stderr.read()    # type: ignore[union-attr]
     _, status, usage = os.wait4(p.pid, 0)
     wall = time.perf_counter() - t
@@ -65,7 +69,7 @@ def main() -> None:
     n = 0
     with tempfile.TemporaryDirectory(prefix="bench_io_") as tmp:
         for _ in range(a.repeats):
-            _, cpu, mb, out = _run([sys.executable, "-c", SIM, str(a.duration)], envs[""])
+            _, cpu, mb, out = _run([sys.executable, "-c", SIM, str(a.duration)], envs[""], tmp)
             s, count = out.split()
             sim.append((float(s), cpu, mb))
             n = int(count)
@@ -76,7 +80,7 @@ def main() -> None:
                             "--format", f] + ([] if k else ["--overwrite"])
                     if k:
                         shutil.rmtree(folder, ignore_errors=True)
-                    wall, cpu, mb, _ = _run([sys.executable, "-c", CLI, *argv], env)
+                    wall, cpu, mb, _ = _run([sys.executable, "-c", CLI, *argv], env, tmp)
                     size = sum(p.stat().st_size for p in folder.iterdir())
                     cli[f + k].append((wall, cpu, mb, size))
     base = statistics.median(r[0] for r in sim)

@@ -38,7 +38,8 @@ def main() -> None:
     for _ in range(a.repeats):
         for name, cmd in COMMANDS.items():
             t = time.perf_counter()
-            subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, check=True)
+            # cwd: ``python -c`` puts the working folder ahead of PYTHONPATH
+            subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, check=True, cwd=ROOT)
             times[name].append(time.perf_counter() - t)
     base = statistics.median(times['python -c "import numpy"'])
     print(f"{'command':<28} {'median s':>9} {'ratio':>6}   ({a.repeats} runs each, "
