@@ -136,3 +136,16 @@ def test_progress_reaches_the_duration(tmp_path):
     seen = []
     run_simulate(_req(tmp_path, duration=7.5), seen.append)
     assert seen == sorted(seen) and seen[-1] == pytest.approx(7.5)
+
+
+@pytest.mark.parametrize("fmt,names", [
+    ("bids", ["eye_physio.tsv.gz", "eye_physio.json", "eye_physioevents.tsv.gz",
+              "eye_physioevents.json"]),
+    ("csv", ["eye_gaze.csv", "eye_events.csv"]),
+    ("asc", ["eye.asc"]),
+])
+def test_write_gaze_named_after_a_stem(tmp_path, fmt, names):
+    rec = simulate(2.0, seed=1)
+    paths = write_gaze(rec, tmp_path, fmt=fmt, stem="eye")
+    assert [p.name for p in paths] == names
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names)
