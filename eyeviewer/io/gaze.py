@@ -14,8 +14,9 @@ a fixed number of decimals (timestamps to the nanosecond, exactly).
 Samples are written as they come (:class:`GazeStream`), in blocks of a fixed
 number of rows, so memory stays flat whatever the duration and the bytes do not
 depend on how the samples were handed in.  Blocks are formatted
-(:mod:`eyeviewer.io.textfmt`) and compressed in worker threads (numpy and the
-compressor release the GIL); the ``.tsv.gz`` is one gzip member whose deflate
+(:mod:`eyeviewer.io.textfmt`) and compressed inline or, with more than two
+cores, in worker threads (numpy and the compressor release the GIL for most of
+their work); the ``.tsv.gz`` is one gzip member whose deflate
 stream is the blocks' independently compressed, sync-flushed pieces (as pigz
 does), so any gzip reader reads it and the bytes do not depend on the number of
 threads.  Files are written into a staging folder and moved in only when all are
@@ -155,7 +156,7 @@ class _BlockFile:
     _GZIP_HEADER = b"\x1f\x8b\x08\x00" + b"\x00\x00\x00\x00" + b"\x00\xff"  # mtime 0, OS unknown
 
     def __init__(self, path: Path, fmt: Callable[[SampleBlock], bytes], compress: bool,
-                 pool: ThreadPoolExecutor, workers: int, header: bytes = b"") -> None:
+                 pool: ThreadPoolExecutor | None, workers: int, header: bytes = b"") -> None:
         self._fh: IO[bytes] = open(path, "wb")
         self._fmt = fmt
         self._compress = compress
@@ -173,7 +174,12 @@ class _BlockFile:
         def job() -> tuple[bytes, bytes]:
             text = make()
             return text, (_deflate(text) if self._compress else text)
-        self._inflight.append(self._pool.submit(job))
+        if self._pool is None:
+            done: Future[tuple[bytes, bytes]] = Future()
+            done.set_result(job())
+            self._inflight.append(done)
+        else:
+            self._inflight.append(self._pool.submit(job))
         while len(self._inflight) > self._limit:
             self._drain_one()
 
@@ -229,6 +235,14 @@ class _Rechunk:
         return [SampleBlock.concat(parts)] if parts else []
 
 
+def _default_threads() -> int:
+    """Worker threads for formatting and compression: none (inline) on two cores or
+    fewer, where the simulation, the formatting and the GIL already fill them and
+    threads only add hand-overs."""
+    cpus = os.cpu_count() or 1
+    return 0 if cpus <= 2 else min(4, cpus - 1)
+
+
 def gaze_file_names(fmt: str, source: str, subject: str = "01",
                     stem: str | None = None) -> list[str]:
     """The names :func:`write_gaze` writes (``stem`` given: named after it, not BIDS)."""
@@ -244,7 +258,9 @@ class GazeStream:
             gs.write(block)          # as often as needed, in time order
             paths = gs.finish(events)
 
-    ``settle(events, settled_ns)`` (ASC only; ignored otherwise) hands in events
+    ``threads``: worker threads for formatting and compressing blocks (0: inline;
+    default: :func:`_default_threads`).  ``settle(events, settled_ns)`` (ASC only;
+    ignored otherwise) hands in events
     known to be complete, so the ASC writer can write the samples before
     ``settled_ns`` and hold only the rest.  Nothing appears in ``out`` unless
     :meth:`finish` returns.
@@ -259,7 +275,7 @@ class GazeStream:
         self.fmt = fmt
         self.meta = meta
         self.names = gaze_file_names(fmt, meta.source, subject, stem)
-        self.threads = threads or max(1, min(4, os.cpu_count() or 1))
+        self.threads = _default_threads() if threads is None else threads
         self._stack = contextlib.ExitStack()
         self._chunks = _Rechunk(BLOCK_ROWS)
         self._table: _BlockFile | None = None
@@ -269,15 +285,16 @@ class GazeStream:
     def __enter__(self) -> "GazeStream":
         try:
             self._stage = self._stack.enter_context(atomic_files(self.out))
-            self._pool = self._stack.enter_context(ThreadPoolExecutor(self.threads))
+            self._pool = (self._stack.enter_context(ThreadPoolExecutor(self.threads))
+                          if self.threads else None)
             first = self._stage / self.names[0]
             if self.fmt == "bids":
                 self._table = _BlockFile(first, lambda b: _table_text(b, b"\t", b"n/a"), True,
-                                         self._pool, self.threads)
+                                         self._pool, max(self.threads, 1))
             elif self.fmt == "csv":
                 header = (",".join(COLUMNS) + "\n").encode()
                 self._table = _BlockFile(first, lambda b: _table_text(b, b",", b""), False,
-                                         self._pool, self.threads, header=header)
+                                         self._pool, max(self.threads, 1), header=header)
             else:
                 from .asc import AscWriter
                 fh = self._stack.enter_context(open(first, "w", encoding="ascii", newline="\n"))

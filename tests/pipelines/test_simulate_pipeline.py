@@ -149,3 +149,14 @@ def test_write_gaze_named_after_a_stem(tmp_path, fmt, names):
     paths = write_gaze(rec, tmp_path, fmt=fmt, stem="eye")
     assert [p.name for p in paths] == names
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names)
+
+
+@pytest.mark.parametrize("threads", [0, 1, 3])
+def test_bytes_do_not_depend_on_the_writer_threads(tmp_path, threads):
+    rec = simulate(6.0, seed=2)
+    meta = gaze.GazeMeta.of(rec)
+    ref = write_gaze(rec, tmp_path / "ref")
+    with gaze.GazeStream(tmp_path / "t", "bids", meta, threads=threads) as gs:
+        gs.write(rec.samples)
+        paths = gs.finish(rec.events)
+    assert _contents(paths) == _contents(ref)
