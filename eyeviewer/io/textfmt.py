@@ -36,12 +36,47 @@ def _lut(width: int, suppress: str) -> NDArray[np.uint8]:
 _LUTS: dict[tuple[int | str, str], NDArray[np.void]] = {}
 
 
+def _items(rows: NDArray[np.uint8]) -> NDArray[Any]:
+    """Each row of bytes as one item: uint32 / uint64 for 4 / 8 bytes (integer
+    copies are about twice as fast as void ones), else ``V<width>``."""
+    w = rows.shape[1]
+    dt = np.uint32 if w == 4 else np.uint64 if w == 8 else np.dtype(f"V{w}")
+    return np.ascontiguousarray(rows).view(dt).ravel()
+
+
+def _padded(rows: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """``rows`` with NUL bytes appended up to 4 or 8 bytes (when at most 8)."""
+    w = rows.shape[1]
+    to = 4 if w <= 4 else 8 if w <= 8 else w
+    return np.concatenate([rows, np.zeros((rows.shape[0], to - w), np.uint8)], axis=1)
+
+
 def _table(width: int, suppress: str = "none") -> NDArray[np.void]:
     """:func:`_lut` as one ``V<width>`` item per value (built once, on first use)."""
     key = (width, suppress)
     if key not in _LUTS:
         _LUTS[key] = np.ascontiguousarray(_lut(width, suppress)).view(f"V{width}").ravel()
     return _LUTS[key]
+
+
+def _fraction(digits: int, dot: bool) -> NDArray[Any]:
+    """Zero-padded fraction digits (after a ``.`` if ``dot``), NUL-padded to a 4 or
+    8 byte item (built once, on first use)."""
+    key = (f"frac{digits}", "dot" if dot else "")
+    if key not in _LUTS:
+        rows = _lut(digits, "none")
+        if dot:
+            rows = np.concatenate([np.full((rows.shape[0], 1), 46, np.uint8), rows], axis=1)
+        _LUTS[key] = _items(_padded(rows))
+    return _LUTS[key]
+
+
+def _pieces(d: int) -> list[int]:
+    """Digit counts of the fraction's table lookups, first (with the dot) to last."""
+    if d + 1 <= 8:
+        return [d]
+    first = d - 6 * ((d - 1) // 6)
+    return [first] + [6] * ((d - first) // 6)
 
 
 def _int3() -> NDArray[np.void]:
@@ -61,7 +96,7 @@ def _signed3() -> NDArray[np.void]:
         for v in range(1000):   # the minus sign right before the first digit kept
             first = int(np.flatnonzero(digits[v])[0])
             out[1000 + v, first] = 45
-        _LUTS[("signed3", "")] = out.view("V4").ravel()
+        _LUTS[("signed3", "")] = _items(out)
     return _LUTS[("signed3", "")]
 
 
@@ -115,9 +150,9 @@ def _split(col: "Fixed | Nanos") -> tuple[NDArray[np.int64], NDArray[np.int64],
             (nan if has_nan else None), d)
 
 
-def _slot(m: NDArray[np.uint8], pos: int, w: int) -> NDArray[np.void]:
-    """The ``w`` bytes at column ``pos`` of every row of ``m``, as one ``V<w>`` item each."""
-    return np.ndarray((m.shape[0],), dtype=f"V{w}", buffer=m, offset=pos, strides=(m.shape[1],))
+def _slot(m: NDArray[np.uint8], pos: int, dtype: Any) -> NDArray[Any]:
+    """The bytes at column ``pos`` of every row of ``m``, as one ``dtype`` item each."""
+    return np.ndarray((m.shape[0],), dtype=dtype, buffer=m, offset=pos, strides=(m.shape[1],))
 
 
 def format_rows(columns: Sequence[Column], sep: bytes) -> bytes:
@@ -141,13 +176,15 @@ def format_rows(columns: Sequence[Column], sep: bytes) -> bytes:
             tab = np.zeros((len(col.names), w), np.uint8)
             for i, s in enumerate(col.names):
                 tab[i, :len(s)] = np.frombuffer(s.encode("ascii"), np.uint8)
-            plan.append(("codes", width, (tab.view(f"V{w}").ravel(), np.asarray(col.codes))))
-            width += w
+            items = _items(_padded(tab))
+            plan.append(("codes", width, (items, np.asarray(col.codes))))
+            width += items.dtype.itemsize
         else:
             ip, fr, neg, nan, d = _split(col)
             top = int(ip.max()) if n else 0
             groups = max((len(str(top)) + 2) // 3, 1)
-            w = 1 + 3 * groups + (1 + d if d else 0)
+            w = 1 + 3 * groups + sum(_fraction(k, i == 0).dtype.itemsize
+                                     for i, k in enumerate(_pieces(d) if d else []))
             na = col.na if isinstance(col, Fixed) else b""
             if len(na) > w:
                 raise ValueError(f"missing-value text {na!r} is wider than the column")
@@ -159,8 +196,6 @@ def format_rows(columns: Sequence[Column], sep: bytes) -> bytes:
     for kind, pos, what in plan:
         if kind == "const":
             row[pos:pos + len(what)] = np.frombuffer(what, np.uint8)
-        elif kind == "num" and what[4]:
-            row[pos + 1 + 3 * what[5]] = 46  # the decimal point
     m = np.empty((n, width), np.uint8)
     m[:] = row
     int3 = _int3()
@@ -170,29 +205,27 @@ def format_rows(columns: Sequence[Column], sep: bytes) -> bytes:
             continue
         elif kind == "codes":
             tab, codes = what
-            _slot(m, pos, tab.dtype.itemsize)[:] = tab.take(codes)
+            _slot(m, pos, tab.dtype)[:] = tab.take(codes, mode="clip")
         else:
             ip, fr, neg, nan, d, groups, na = what
             if groups == 1:
-                _slot(m, pos, 4)[:] = signed3.take(ip + 1000 * neg)
+                _slot(m, pos, signed3.dtype)[:] = signed3.take(ip + 1000 * neg, mode="clip")
             else:
                 m[:, pos] = np.where(neg, 45, 0)
                 seen = np.zeros(n, bool)
                 for g in range(groups):
                     digits = (ip // _POW10[3 * (groups - 1 - g)]) % 1000
                     sel = np.where(seen, 2, 1 if g == groups - 1 else 0)
-                    _slot(m, pos + 1 + 3 * g, 3)[:] = int3.take(digits + 1000 * sel)
+                    _slot(m, pos + 1 + 3 * g, int3.dtype)[:] = int3.take(digits + 1000 * sel)
                     seen |= digits > 0
             p = pos + 1 + 3 * groups
-            if d:
-                p += 1
-                rest = d
-                while rest:
-                    gw = min(6, rest)
-                    rest -= gw
-                    part = fr if rest == 0 and gw == d else (fr // _POW10[rest]) % _POW10[gw]
-                    _slot(m, p, gw)[:] = _table(gw).take(part)
-                    p += gw
+            rest = d
+            for i, gw in enumerate(_pieces(d) if d else []):
+                rest -= gw
+                part = fr if gw == d else (fr // _POW10[rest]) % _POW10[gw]
+                tab = _fraction(gw, i == 0)
+                _slot(m, p, tab.dtype)[:] = tab.take(part, mode="clip")
+                p += tab.dtype.itemsize
             if nan is not None:
                 cell = np.zeros(p - pos, np.uint8)
                 cell[:len(na)] = np.frombuffer(na, np.uint8)
