@@ -22,6 +22,11 @@ _POW10 = [10 ** k for k in range(19)]
 def _lut(width: int, suppress: str) -> NDArray[np.uint8]:
     """Digits of 0 .. 10**width - 1; ``suppress``: "none", "int" (keep the last
     digit) or "all" (zero is all NUL) blanks leading zeros with NUL."""
+    if width > 3 and suppress == "none":   # from 3-digit tables: cheap for 10**6 entries
+        hi = _lut(width - 3, "none")
+        lo = _lut(3, "none")
+        v = np.arange(10 ** width)
+        return np.concatenate([hi[v // 1000], lo[v % 1000]], axis=1)
     v = np.arange(10 ** width)
     out = np.zeros((v.size, width), np.uint8)
     for j in range(width):
