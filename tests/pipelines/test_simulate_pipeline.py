@@ -12,7 +12,7 @@ import eyeviewer.pipelines.simulate as ps
 from eyeviewer.io.gaze import GazeWriteError, read_bids_physio, write_gaze
 from eyeviewer.pipelines.simulate import SimulateError, SimulateRequest, run_simulate
 from eyeviewer.sim import Params, Simulator, simulate
-from eyeviewer.sim.sources import make_source
+from eyeviewer.source_spec import make_source
 
 FORMATS = ("bids", "csv", "asc")
 
