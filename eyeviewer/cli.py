@@ -6,17 +6,22 @@ value and what is allowed (no traceback, no partial output).
 
 from __future__ import annotations
 
+# Only the standard library at import time: main() installs the signal handlers
+# before anything heavy loads (an interrupt during start-up exits cleanly too).
 import argparse
 import math
 import sys
 from pathlib import Path
-from typing import Any, Callable, NoReturn, Sequence
+from typing import TYPE_CHECKING, Any, Callable, NoReturn, Sequence
 
-from .sim.params import ParamError, Params, field_info, in_range
-from .sim.sources import SOURCE_NAMES, LookPointSource, SourceError, make_source
+from .errors import BadInput, EyeviewerError, Failed
+
+if TYPE_CHECKING:
+    from .sim.params import Params
+    from .sim.sources import LookPointSource
 
 
-class CLIError(Exception):
+class CLIError(BadInput):
     """Bad input: reported as one line, exit status 2."""
 
     def __init__(self, message: str, prog: str = "eyeviewer") -> None:
@@ -51,6 +56,7 @@ def _number(text: str) -> float:
 
 
 def _allowed(dotted: str) -> str:
+    from .sim.params import field_info
     info = field_info(dotted)
     lo, hi = info["range"]
     return f"{lo:g} to {hi:g} {info['unit']}".rstrip()
@@ -66,6 +72,7 @@ DEFAULT_SEED = 1
 
 def add_model_options(p: argparse.ArgumentParser) -> None:
     """The shared model options of every command (ARCHITECTURE.md)."""
+    from .sim.sources import SOURCE_NAMES
     g = p.add_argument_group("model")
     g.add_argument("--seed", type=_int_range(0, 2 ** 63 - 1), default=DEFAULT_SEED,
                    help=f"seed of every random stream (default {DEFAULT_SEED})")
@@ -96,6 +103,8 @@ def model_from_args(args: argparse.Namespace, default_source: str = "random",
 
     ``headless`` commands (everything but the viewer) refuse the interactive source.
     """
+    from .sim.params import ParamError, Params, field_info, in_range
+    from .sim.sources import SourceError, make_source
     params = Params()
     if args.preset:
         from .io.presets import PresetError, load_preset
@@ -190,10 +199,26 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress(desc: str) -> Callable[[int], Any]:
+    """A progress bar on a terminal (tqdm on stderr), nothing otherwise."""
+    def make(total: int) -> Any:
+        from tqdm import tqdm
+        return tqdm(total=total, unit="frame", desc=desc, leave=False,
+                    disable=not sys.stderr.isatty())
+    return make
+
+
 def cmd_export(args: argparse.Namespace) -> int:
-    from .io.video import run_export
+    from .pipelines.export import ExportRequest, parse_output, run_export
+    out, kind = parse_output(args.out)
     params, source = model_from_args(args)
-    return run_export(args, params, source)
+    req = ExportRequest(out=out, kind=kind, duration_s=args.duration, params=params,
+                        source=source, seed=args.seed, fps=args.fps, size=tuple(args.size),
+                        gaze=args.gaze, single_eye=args.single_eye, look_point=args.look_point,
+                        overwrite=args.overwrite, progress=_progress("export"))
+    for p in run_export(req).files:
+        print(p)
+    return 0
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -203,9 +228,25 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def cmd_stimuli(args: argparse.Namespace) -> int:
-    from .io.stimuli import run_stimuli
+    from .pipelines.stimuli import StimuliRequest, parse_out, run_stimuli
+    out = parse_out(args.out)
     params, source = model_from_args(args)
-    return run_stimuli(args, params, source)
+    req = StimuliRequest(out=out, trials=args.trials, params=params, source=source,
+                         source_spec=args.source or "random", conditions=args.conditions,
+                         duration_s=args.duration, fps=args.fps, size=tuple(args.size),
+                         side_by_side=args.side_by_side, workers=args.workers,
+                         overwrite=args.overwrite, seed=args.seed,
+                         progress=_progress("stimuli"))
+    res = run_stimuli(req)
+    for t, why in res.failures.items():
+        print(f"eyeviewer stimuli: trial {t} failed: {why}", file=sys.stderr)
+    print(res.manifest)
+    print(f"{len(res.complete)} of {res.trials} trials complete ({res.skipped} already done, "
+          f"{res.rendered} rendered, {len(res.failures)} failed)", file=sys.stderr)
+    if res.failures:
+        raise Failed(f"{len(res.failures)} of {res.trials} trials failed (see above); "
+                     "a rerun redoes them")
+    return 0
 
 
 def cmd_fit(args: argparse.Namespace) -> int:
@@ -262,6 +303,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--single-eye", action="store_true", help="render one eye instead of a pair")
     p.add_argument("--look-point", action="store_true",
                    help="draw the look point as a dot (off by default: a clean video)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing video, frames or gaze files")
     add_model_options(p)
     p.set_defaults(func=cmd_export)
 
@@ -315,20 +358,47 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: what an interrupted command leaves (the end of its one line)
+INTERRUPTED = {
+    "export": "no partial output was kept",
+    "simulate": "no partial output was kept",
+    "stimuli": "the complete trials are kept and listed in the manifest; a rerun resumes",
+    "fit": "no partial output was kept",
+}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
-    if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
-        argv = ["view", *argv]
+    """Run the command of ``argv``; the exit status.
+
+    The only place that prints errors and chooses exit statuses: 0 done, 1 the
+    job failed part way, 2 bad input (or an output refused, or no display/EGL),
+    130 / 143 interrupted by SIGINT / SIGTERM; always one line, no traceback.
+    """
+    from . import interrupts      # first, before any heavy import (stdlib only)
+    previous = interrupts.install()
+    prog, command = "eyeviewer", None
     try:
+        argv = list(sys.argv[1:] if argv is None else argv)
+        if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
+            argv = ["view", *argv]
+        parser = build_parser()
         args = parser.parse_args(argv)
+        command = args.command
+        prog = f"eyeviewer {command}"
         return int(args.func(args))
     except CLIError as e:
         print(f"{e.prog}: error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("eyeviewer: interrupted; no partial output was kept", file=sys.stderr)
-        return 130
+        return e.exit_status
+    except EyeviewerError as e:
+        print(f"{prog}: error: {e}", file=sys.stderr)
+        return e.exit_status
+    except (KeyboardInterrupt, interrupts.Terminated) as e:
+        name = "SIGTERM" if isinstance(e, interrupts.Terminated) else "SIGINT"
+        note = INTERRUPTED.get(command or "", "")
+        print(f"{prog}: interrupted ({name})" + (f"; {note}" if note else ""), file=sys.stderr)
+        return interrupts.exit_status(e)
+    finally:
+        interrupts.restore(previous)
 
 
 def run() -> Any:  # pragma: no cover

@@ -25,6 +25,7 @@ import moderngl
 import numpy as np
 from imgui_bundle import imgui, implot
 
+from ..errors import Unavailable
 from . import panels, state as st
 from .imgui_gl import ImguiRenderer
 from .png import write_png
@@ -38,7 +39,7 @@ BACKGROUND = (0.061, 0.061, 0.062)
 STAGES = ("sim", "eyes", "ui", "ui_draw", "swap")
 
 
-class WindowError(RuntimeError):
+class WindowError(Unavailable, RuntimeError):
     """The window or its OpenGL context cannot be created."""
 
 

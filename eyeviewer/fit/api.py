@@ -8,6 +8,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..errors import BadInput
 from ..analysis.measure import Labelled
 from ..sim.params import Params
 from .estimate import Estimates, estimate
@@ -17,7 +18,7 @@ from .segment import Detection, segment
 MIN_VALID_S = 10.0
 
 
-class FitError(ValueError):
+class FitError(BadInput, ValueError):
     """The recordings cannot be fitted (one line saying why)."""
 
 

@@ -24,11 +24,12 @@ from typing import IO, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import OutputRefused
 from ..sim.recording import COLUMN_INFO, COLUMNS, LABELS, Recording
 from .atomic import OutputError, atomic_file, atomic_files
 
 
-class GazeWriteError(OSError):
+class GazeWriteError(OutputRefused, OSError):
     """Gaze output cannot be written; the message says where and why."""
 
 
@@ -119,13 +120,13 @@ def _version() -> str:
     return f"eyeviewer {__version__}"
 
 
-def write_bids(rec: Recording, out: Path, subject: str = "01") -> list[Path]:
-    """Write the four BIDS physio files of ``rec`` into ``out``; return their paths."""
-    stem = bids_stem(subject, rec.source)
+def write_bids(rec: Recording, out: Path, subject: str = "01",
+               stem: str | None = None) -> list[Path]:
+    """Write the four BIDS physio files of ``rec`` into ``out``; return their paths
+    (``stem``: as in :func:`write_gaze`)."""
     cols = rec.to_columns()
     ev = rec.events
-    names = [f"{stem}_physio.tsv.gz", f"{stem}_physio.json",
-             f"{stem}_physioevents.tsv.gz", f"{stem}_physioevents.json"]
+    names = gaze_file_names("bids", stem or bids_stem(subject, rec.source))
     with atomic_files(out) as stage:
         raw, fh = _gzip_text(stage / names[0])
         with raw, fh:
@@ -139,11 +140,11 @@ def write_bids(rec: Recording, out: Path, subject: str = "01") -> list[Path]:
     return [out / n for n in names]
 
 
-def write_csv(rec: Recording, out: Path, subject: str = "01") -> list[Path]:
+def write_csv(rec: Recording, out: Path, subject: str = "01",
+              stem: str | None = None) -> list[Path]:
     """Write one CSV with a header and the export columns; events to a second CSV."""
-    stem = bids_stem(subject, rec.source)
-    path = out / f"{stem}_gaze.csv"
-    epath = out / f"{stem}_events.csv"
+    path, epath = (out / n for n in gaze_file_names("csv", stem or bids_stem(subject,
+                                                                            rec.source)))
     with atomic_files(out) as stage:
         with open(stage / path.name, "w", newline="\n") as fh:
             fh.write(",".join(COLUMNS) + "\n")
@@ -155,17 +156,35 @@ def write_csv(rec: Recording, out: Path, subject: str = "01") -> list[Path]:
     return [path, epath]
 
 
-def write_gaze(rec: Recording, out: Path, fmt: str = "bids", subject: str = "01") -> list[Path]:
-    """Write ``rec`` as ``fmt`` ("bids" or "csv") into folder ``out``.
+def gaze_file_names(fmt: str, stem: str) -> list[str]:
+    """The names of the files :func:`write_gaze` writes for ``fmt`` ("bids", "csv")
+    with file name stem ``stem``, in the order it returns them."""
+    if fmt == "bids":
+        return [f"{stem}_physio.tsv.gz", f"{stem}_physio.json",
+                f"{stem}_physioevents.tsv.gz", f"{stem}_physioevents.json"]
+    if fmt == "csv":
+        return [f"{stem}_gaze.csv", f"{stem}_events.csv"]
+    raise ValueError(f"format {fmt!r} has no stem naming; allowed: bids, csv")
 
-    Raises :class:`GazeWriteError` (one-line message) if ``out`` cannot be written.
+
+def write_gaze(rec: Recording, out: Path, fmt: str = "bids", subject: str = "01",
+               stem: str | None = None) -> list[Path]:
+    """Write ``rec`` as ``fmt`` ("bids", "csv" or "asc") into folder ``out``.
+
+    ``stem``: the files' names start with it instead of the BIDS
+    ``sub-<subject>_task-<source>_recording-eye1`` (``eyeviewer export --gaze``
+    names them after the video: ``eye.mp4`` -> ``eye_physio.tsv.gz`` ...; "bids"
+    and "csv" only).  Raises :class:`GazeWriteError` (one-line message) if
+    ``out`` cannot be written.
     """
     out = Path(out)
+    if stem is not None and fmt not in ("bids", "csv"):
+        raise ValueError(f"stem= is for the bids and csv formats, not {fmt!r}")
     try:
         if fmt == "bids":
-            return write_bids(rec, out, subject)
+            return write_bids(rec, out, subject, stem=stem)
         if fmt == "csv":
-            return write_csv(rec, out, subject)
+            return write_csv(rec, out, subject, stem=stem)
         if fmt == "asc":
             from .asc import write_asc
             return write_asc(rec, out, subject)
@@ -194,5 +213,5 @@ def read_bids_physio(path: str | Path) -> tuple[dict[str, NDArray[Any]], dict[st
     return cols, side
 
 
-__all__ = ["GazeWriteError", "write_gaze", "write_bids", "write_csv", "read_bids_physio",
+__all__ = ["GazeWriteError", "write_gaze", "gaze_file_names", "write_bids", "write_csv", "read_bids_physio",
            "bids_stem", "physio_sidecar", "atomic_file"]

@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ..errors import BadInput
 from ..sim.params import ParamError, Params
 from .atomic import atomic_file
 
@@ -26,7 +27,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 
-class PresetError(ValueError):
+class PresetError(BadInput, ValueError):
     """A preset cannot be read or holds invalid parameters (one-line message)."""
 
 

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import BadInput
 from ..analysis.measure import CODES, OTHER, Labelled
 from ..sim.recorded import read_gaze
 from ..sim.sources import SourceError
@@ -26,7 +27,7 @@ from ..sim.sources import SourceError
 LABEL_NAMES = ("label", "labels", "event", "evt_label", "trial_type")
 
 
-class RecordingError(ValueError):
+class RecordingError(BadInput, ValueError):
     """A recording cannot be read (one line naming the file and what is wrong)."""
 
 

@@ -1,6 +1,7 @@
-"""``eyeviewer export``: a simulated run rendered off-screen to H.264 MP4 or PNGs.
+"""Video output: frame sinks (ffmpeg H.264 MP4, PNG folder) and frame conversion.
 
-Frames are sampled from the streaming :class:`~eyeviewer.sim.Simulator` at the
+The ``export`` job itself (renderer, environment, outputs) is
+:mod:`eyeviewer.pipelines.export`.  Frames are sampled from the streaming :class:`~eyeviewer.sim.Simulator` at the
 video's frame times ``k / fps``, rendered with EGL (:class:`OffscreenRenderer`),
 and handed to a writer thread through a small bounded queue, so rendering and
 encoding overlap and memory stays flat however long the video.  Output is
@@ -10,7 +11,6 @@ atomic: the final name appears only when the file (or every PNG) is complete.
 from __future__ import annotations
 
 import queue
-import sys
 import threading
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,43 +19,17 @@ from typing import Any, Callable, Iterable, Iterator
 import numpy as np
 from numpy.typing import NDArray
 
-from .atomic import OutputError, atomic_file, atomic_files, check_writable_dir
+from ..errors import Failed
+from ..interrupts import deferred
+from .atomic import atomic_file, atomic_files
 
 VIDEO_SUFFIXES = (".mp4",)
 #: libx264 settings (yuv420p for players everywhere); "medium" is x264's own default
 H264_OPTIONS = {"crf": "20", "preset": "medium"}
 #: encoder threads (0: libx264 decides, about 1.5 per CPU)
 H264_THREADS = 0
-#: set for ``eyeviewer export`` unless the user's environment sets them (they must
-#: be set before the process's first GL context).  ``LP_NUM_THREADS=0``: Mesa's
-#: software rasterizer (llvmpipe) draws in the calling thread instead of its own
-#: thread pool: rendering alone, 150 frames at 1280x720 took 1.30 s of CPU this
-#: way against 1.52-1.60 s with the pool.  The export's time differs little
-#: (bench/bench_render.py measures both): in 20 side-by-side batches this way was
-#: the faster in 12 and the slower in 6, by up to 0.27x of the encode-only time
-#: either way, as much as the noise.  No effect on other GL drivers.
-EXPORT_ENV = {"LP_NUM_THREADS": "0"}
-
-
-def apply_export_env(environ: Any) -> None:
-    """Set :data:`EXPORT_ENV` in ``environ`` (``os.environ``) where it is unset."""
-    for key, value in EXPORT_ENV.items():
-        environ.setdefault(key, value)
-
-
-class ExportError(Exception):
-    """Bad export request (reported as one line, exit status 2)."""
-
-
-def output_kind(out: str) -> str:
-    """``"mp4"`` or ``"png"`` for an ``--out`` value; ExportError otherwise."""
-    p = Path(out)
-    if out.endswith(("/", "\\")) or p.is_dir():
-        return "png"
-    if p.suffix.lower() in VIDEO_SUFFIXES:
-        return "mp4"
-    raise ExportError(f"--out {out}: unknown output type {p.suffix or '(none)'!r}; allowed: "
-                      "FILE.mp4 or a folder DIR/ for PNG frames")
+#: the names :class:`PngSink` gives frames (as a glob pattern)
+FRAME_PATTERN = "frame_*.png"
 
 
 def frame_count(duration_s: float, fps: int) -> int:
@@ -108,7 +82,7 @@ class _Writer:
             raise self.error
 
 
-class EncoderError(Exception):
+class EncoderError(Failed):
     """The video encoder (the ffmpeg process) failed; the message says how."""
 
 
@@ -143,8 +117,9 @@ class Mp4Sink:
                    "-r", str(fps), "-i", "pipe:0", "-an", "-c:v", "libx264", *options,
                    "-threads", str(H264_THREADS), "-pix_fmt", "yuv420p", "-f", "mp4",
                    f"file:{path}"]
-            self._p = subprocess.Popen(cmd, stdin=subprocess.PIPE,
-                                       stdout=subprocess.DEVNULL, stderr=self._log)
+            with deferred():   # a signal now would lose the handle the cleanup needs
+                self._p = subprocess.Popen(cmd, stdin=subprocess.PIPE,
+                                           stdout=subprocess.DEVNULL, stderr=self._log)
         except (OSError, RuntimeError) as e:      # no ffmpeg binary, or not runnable
             self._log.close()
             raise EncoderError(f"cannot start ffmpeg: {e}") from None
@@ -184,12 +159,16 @@ class Mp4Sink:
         self._log.close()
 
     def abort(self) -> None:
+        """Stop the encoder now (killed and waited for: no process outlives this)."""
         try:
             self._p.kill()
-            self._p.wait()
+        except OSError:
+            pass
+        self._p.wait()
+        try:
             if self._p.stdin is not None:
                 self._p.stdin.close()
-        except Exception:
+        except OSError:
             pass
         self._log.close()
 
@@ -362,24 +341,16 @@ def gaze_recording(sim: Any, blocks: list[Any], duration_s: float) -> Any:
 
 def export_frames(frames: Iterator[Any], out: Path, kind: str,
                   size: tuple[int, int], fps: int, n_frames: int,
-                  progress: Any = None) -> None:
+                  progress: Any = None, replace_frames: bool = False) -> None:
     """Write ``frames`` atomically to ``out`` (an MP4 file or a PNG folder); for MP4,
-    frames as :class:`Mp4Sink` takes them."""
+    frames as :class:`Mp4Sink` takes them.  ``replace_frames``: the PNG frames of an
+    earlier export in ``out`` are removed when the new ones are complete."""
     if kind == "mp4":
         with atomic_file(out, suffix=".mp4") as tmp:
             _drain(frames, Mp4Sink(tmp, size, fps), progress)
-            _default_mode(tmp)
     else:
-        with atomic_files(out) as stage:
+        with atomic_files(out, clear=FRAME_PATTERN if replace_frames else None) as stage:
             _drain(frames, PngSink(stage, n_frames), progress)
-
-
-def _default_mode(path: Path) -> None:
-    """Give a temporary file the mode a plainly created file would have (umask)."""
-    import os
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(path, 0o666 & ~mask)
 
 
 #: bytes of frames the writer's queue may hold, counted as whole RGB frames (12
@@ -403,84 +374,8 @@ def _drain(frames: Iterator[Any], sink: Any, progress: Any) -> None:
             writer.close()
         sink.close()
     except BaseException:
-        sink.abort()       # first: a writer blocked on a stalled encoder is freed
-        if writer is not None:
-            writer.close(abort=True)
+        with deferred():       # a second signal must not cut the cleanup short
+            sink.abort()       # first: a writer blocked on a stalled encoder is freed
+            if writer is not None:
+                writer.close(abort=True)
         raise
-
-
-def _fail(message: str) -> int:
-    print(f"eyeviewer export: error: {message}", file=sys.stderr)
-    return 2
-
-
-def run_export(args: Any, params: Any, source: Any) -> int:
-    """The ``export`` command.  Returns the exit status (2 for bad output paths)."""
-    from ..sim import Simulator
-    out_text = str(args.out)
-    try:
-        kind = output_kind(out_text)
-    except ExportError as e:
-        return _fail(str(e))
-    out = Path(out_text)
-    w, h = (int(v) for v in args.size)
-    if kind == "mp4" and (w % 2 or h % 2):
-        return _fail(f"--size {w}x{h}: H.264 (yuv420p) needs an even width and height")
-    try:
-        check_writable_dir(out if kind == "png" else out.parent)
-    except OutputError as e:
-        return _fail(f"--out {out_text}: {e}")
-
-    fps = int(args.fps)
-    duration_s = float(args.duration)
-    n = frame_count(duration_s, fps)
-    sim = Simulator(params, seed=args.seed, source=source)
-    blocks: list[Any] = []
-
-    import os
-    apply_export_env(os.environ)
-    try:
-        from ..render import OffscreenRenderer
-        renderer = OffscreenRenderer((w, h), eyes=1 if args.single_eye else 2,
-                                     plane_distance_m=params.geometry.plane_distance_m)
-    except Exception as e:  # no EGL / GL 3.3
-        return _fail(f"cannot create an off-screen OpenGL context (EGL): {e}")
-
-    keep_samples = bool(getattr(args, "gaze", False))
-    show_dot = bool(getattr(args, "look_point", False))
-
-    def states() -> Iterator[Any]:
-        for state in iter_states(sim, n, fps):
-            block = sim.pop_samples()          # popped every frame: memory stays flat
-            if keep_samples:
-                blocks.append(block)
-            yield state
-    frames = rendered_frames(renderer, states(), kind, show_look_point=show_dot)
-
-    from tqdm import tqdm
-    bar = tqdm(total=n, unit="frame", desc="export", disable=not sys.stderr.isatty(),
-               leave=False)
-    try:
-        export_frames(frames, out, kind, (w, h), fps, n, progress=bar)
-    except OutputError as e:
-        return _fail(f"--out {out_text}: {e}")
-    except OSError as e:
-        return _fail(f"--out {out_text}: cannot write: {e.strerror or e}")
-    except EncoderError as e:
-        return _fail(f"--out {out_text}: the video encoder failed: {e}")
-    finally:
-        bar.close()
-        renderer.release()
-
-    written = [out]
-    if keep_samples:
-        from .gaze import write_gaze
-        rec = gaze_recording(sim, blocks, duration_s)
-        folder = out if kind == "png" else (out.parent if str(out.parent) else Path("."))
-        try:
-            written += list(write_gaze(rec, folder, fmt="bids"))
-        except Exception as e:
-            return _fail(f"--gaze: cannot write the gaze data in {folder}: {e}")
-    for p in written:
-        print(p)
-    return 0

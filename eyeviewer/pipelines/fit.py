@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..errors import OutputRefused
 from ..fit import FitResult, fit
 
 
@@ -20,7 +21,7 @@ class FitRequest:
     geometry: dict[str, Any] = field(default_factory=dict)
 
 
-class FitOutputError(ValueError):
+class FitOutputError(OutputRefused, ValueError):
     """An output exists (and --overwrite was not given), or its folder is unusable."""
 
 

@@ -14,6 +14,7 @@ import re
 from pathlib import Path
 from typing import Any
 
+from ..errors import Failed
 from ..resources import asset_dir, shader_dir
 
 _INCLUDE = re.compile(r'^[ \t]*#include[ \t]+"([^"]+)"[ \t]*$', re.MULTILINE)
@@ -28,7 +29,7 @@ PROGRAMS: dict[str, tuple[str, str]] = {
 }
 
 
-class ResourceError(FileNotFoundError):
+class ResourceError(Failed, FileNotFoundError):
     """A shader or asset file is missing."""
 
 

@@ -34,10 +34,12 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import BadInput
+
 METHODS = ("idt", "ivt")
 
 
-class DetectionError(ValueError):
+class DetectionError(BadInput, ValueError):
     """The input of a detector or its thresholds are invalid (one-line message)."""
 
 

@@ -16,8 +16,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Mapping
 
+from ..errors import BadInput
 
-class ParamError(ValueError):
+
+class ParamError(BadInput, ValueError):
     """A parameter value is invalid; the message names field, value and range."""
 
 

@@ -17,13 +17,14 @@ from typing import TYPE_CHECKING, Iterable, Sequence
 
 import numpy as np
 
+from ..errors import BadInput
 from .distributions import truncated_normal
 
 if TYPE_CHECKING:
     from .params import FreeViewParams, Params
 
 
-class SourceError(ValueError):
+class SourceError(BadInput, ValueError):
     """A look point source cannot be built from what was given."""
 
 
