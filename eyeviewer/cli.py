@@ -10,6 +10,7 @@ from __future__ import annotations
 # before anything heavy loads (an interrupt during start-up exits cleanly too).
 import argparse
 import math
+import signal
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, NoReturn, Sequence
@@ -377,28 +378,40 @@ def main(argv: Sequence[str] | None = None) -> int:
     from . import interrupts      # first, before any heavy import (stdlib only)
     previous = interrupts.install()
     prog, command = "eyeviewer", None
+    argv_given = argv
     try:
         argv = list(sys.argv[1:] if argv is None else argv)
         if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
             argv = ["view", *argv]
+        if not argv[0].startswith("-"):      # (until the parser confirms it)
+            command, prog = argv[0], f"eyeviewer {argv[0]}"
         parser = build_parser()
         args = parser.parse_args(argv)
         command = args.command
         prog = f"eyeviewer {command}"
         return int(args.func(args))
-    except CLIError as e:
-        print(f"{e.prog}: error: {e}", file=sys.stderr)
-        return e.exit_status
-    except EyeviewerError as e:
-        print(f"{prog}: error: {e}", file=sys.stderr)
-        return e.exit_status
-    except (KeyboardInterrupt, interrupts.Terminated) as e:
-        name = "SIGTERM" if isinstance(e, interrupts.Terminated) else "SIGINT"
-        note = INTERRUPTED.get(command or "", "")
-        print(f"{prog}: interrupted ({name})" + (f"; {note}" if note else ""), file=sys.stderr)
-        return interrupts.exit_status(e)
+    except BaseException as e:
+        signum = interrupts.interrupted_by(e)
+        if signum is not None:      # whatever the interrupt surfaced as
+            note = INTERRUPTED.get(command or "", "")
+            print(f"{prog}: interrupted ({signal.Signals(signum).name})"
+                  + (f"; {note}" if note else ""), file=sys.stderr)
+            return interrupts.EXIT_STATUS[signum]
+        if isinstance(e, CLIError):
+            print(f"{e.prog}: error: {e}", file=sys.stderr)
+            return e.exit_status
+        if isinstance(e, EyeviewerError):
+            print(f"{prog}: error: {e}", file=sys.stderr)
+            return e.exit_status
+        raise
     finally:
         interrupts.restore(previous)
+        if argv_given is None:
+            # The process exits next: spare its shutdown the garbage collector's
+            # passes over every loaded module's objects (scipy.signal's alone
+            # took 0.2-0.5 s, too long for an interrupted command to stop).
+            import gc
+            gc.freeze()
 
 
 def run() -> Any:  # pragma: no cover

@@ -31,8 +31,30 @@ class Terminated(BaseException):
     signum = signal.SIGTERM
 
 
+#: the first signal the handlers saw since :func:`install` (None: none)
+_received: list[int] = []
+
+
+def received() -> int | None:
+    """The first SIGINT/SIGTERM the handlers saw since :func:`install`, or None.
+
+    An interrupt can surface as another exception: raised inside an extension
+    module's import it becomes an ImportError, and Ctrl-C reaches a child process
+    (ffmpeg) too, whose death then looks like its failure.  What the user did
+    is the signal, so that is what the command reports.
+    """
+    return _received[0] if _received else None
+
+
+def raise_interrupt(signum: int, frame: FrameType | None) -> None:
+    """SIGINT handler: KeyboardInterrupt, as Python's own, noting the signal."""
+    _received.append(signum)
+    raise KeyboardInterrupt()
+
+
 def raise_terminated(signum: int, frame: FrameType | None) -> None:
-    """SIGTERM handler."""
+    """SIGTERM handler: :class:`Terminated`, noting the signal."""
+    _received.append(signum)
     raise Terminated()
 
 
@@ -49,8 +71,9 @@ def install() -> dict[int, Any]:
     """
     if not _in_main_thread():
         return {}
+    _received.clear()
     previous: dict[int, Any] = {}
-    for signum, handler in ((signal.SIGINT, signal.default_int_handler),
+    for signum, handler in ((signal.SIGINT, raise_interrupt),
                             (signal.SIGTERM, raise_terminated)):
         old = signal.getsignal(signum)
         if old is signal.SIG_IGN:
@@ -68,9 +91,17 @@ def restore(previous: dict[int, Any]) -> None:
         signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
 
 
-def exit_status(exc: BaseException) -> int:
-    """130 for KeyboardInterrupt, 143 for :class:`Terminated`."""
-    return EXIT_STATUS[signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT]
+def interrupted_by(exc: BaseException) -> int | None:
+    """The signal that ``exc`` (whatever its class) comes from, or None: the one
+    :func:`received` saw, else SIGINT for a KeyboardInterrupt and SIGTERM for a
+    :class:`Terminated` raised without one."""
+    if _received:
+        return _received[0]
+    if isinstance(exc, Terminated):
+        return signal.SIGTERM
+    if isinstance(exc, KeyboardInterrupt):
+        return signal.SIGINT
+    return None
 
 
 @contextlib.contextmanager
@@ -119,5 +150,5 @@ def unblock() -> None:
     signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
 
 
-__all__ = ["Terminated", "install", "restore", "deferred", "unblock", "exit_status",
-           "raise_terminated", "EXIT_STATUS"]
+__all__ = ["Terminated", "install", "restore", "deferred", "unblock", "received",
+           "interrupted_by", "raise_interrupt", "raise_terminated", "EXIT_STATUS"]

@@ -11,6 +11,7 @@ import pytest
 
 from eyeviewer.cli import main
 from eyeviewer.io import video
+from eyeviewer.pipelines import export
 from eyeviewer.sim import Params, Simulator
 
 pytestmark = pytest.mark.gl
@@ -20,9 +21,9 @@ SIZE = (160, 90)
 
 @pytest.fixture(autouse=True)
 def _own_environment(monkeypatch: Any) -> None:
-    """``eyeviewer export`` sets its environment defaults (video.EXPORT_ENV) in
+    """``eyeviewer export`` sets its environment defaults (export.EXPORT_ENV) in
     ``os.environ``; run in-process here, they are undone after each test."""
-    for key in video.EXPORT_ENV:
+    for key in export.EXPORT_ENV:
         monkeypatch.delenv(key, raising=False)
 
 
@@ -77,14 +78,12 @@ def test_export_mp4_decodes_back(tmp_path: Path, ctx: Any) -> None:
     for got, want in zip(frames, ref):
         err = np.abs(got.astype(np.int16) - want.astype(np.int16)).mean()
         assert err < 6.0, err
-    # --gaze: BIDS physio beside the video, covering the whole duration
-    sidecar = out.parent / "sub-01_task-random_recording-eye1_physio.json"
-    assert sidecar.is_file()
-    meta = json.loads(sidecar.read_text())
-    assert meta["PhysioType"] == "eyetrack"
-    assert (out.parent / "sub-01_task-random_recording-eye1_physio.tsv.gz").is_file()
-    leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
-    assert leftovers == []
+    # --gaze: BIDS physio beside the video, named after it, covering the whole duration
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "eye.mp4", "eye_physio.json", "eye_physio.tsv.gz", "eye_physioevents.json",
+        "eye_physioevents.tsv.gz"]
+    meta = json.loads((tmp_path / "eye_physio.json").read_text())
+    assert meta["PhysioType"] == "eyetrack" and meta["EyeviewerDuration"] == 0.6
 
 
 @pytest.mark.parametrize("out, why", [
@@ -125,7 +124,8 @@ def test_interrupted_export_leaves_nothing(tmp_path: Path, ctx: Any, monkeypatch
     rc = main(["export", "--duration", "1", "--fps", "10", "--size", "160x90",
                "--out", f"{tmp_path}/{target}"])
     assert rc == 130
-    assert "interrupted" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err == "eyeviewer export: interrupted (SIGINT); no partial output was kept\n"
     assert list(tmp_path.iterdir()) == []
 
 
@@ -139,10 +139,10 @@ def test_frame_times_and_counts() -> None:
 
 def test_export_environment_defaults_yield_to_the_user() -> None:
     env = {"LP_NUM_THREADS": "3"}
-    video.apply_export_env(env)
+    export.apply_export_env(env)
     assert env == {"LP_NUM_THREADS": "3"}            # the user's setting stands
     env = {}
-    video.apply_export_env(env)
+    export.apply_export_env(env)
     assert env == {"LP_NUM_THREADS": "0"}            # else llvmpipe draws in our thread
 
 
@@ -189,28 +189,29 @@ def test_patched_export_encodes_the_same_video_as_whole_frames(tmp_path: Path, c
     assert (tmp_path / "whole.mp4").read_bytes() == (tmp_path / "patched.mp4").read_bytes()
 
 
-def test_encoder_failure_exits_2_and_leaves_nothing(tmp_path: Path, capsys: Any,
+def test_encoder_failure_exits_1_and_leaves_nothing(tmp_path: Path, capsys: Any,
                                                      monkeypatch: Any, ctx: Any) -> None:
     """An encoder that fails (here: a preset libx264 does not know) is reported in
-    one line naming the output and ffmpeg's reason; no file is left behind."""
+    one line naming the output and ffmpeg's reason (exit 1: the job failed part
+    way); no file is left behind."""
     monkeypatch.setitem(video.H264_OPTIONS, "preset", "no-such-preset")
     out = tmp_path / "eye.mp4"
     assert main(["export", "--duration", "0.5", "--fps", "10", "--size", "160x90",
-                 "--out", str(out)]) == 2
+                 "--out", str(out)]) == 1
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"eyeviewer export: error: --out {out}: the video encoder failed: ")
     assert "no-such-preset" in err and len(err.splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
 
 
-def test_missing_encoder_exits_2_and_leaves_nothing(tmp_path: Path, capsys: Any,
+def test_missing_encoder_exits_1_and_leaves_nothing(tmp_path: Path, capsys: Any,
                                                      monkeypatch: Any, ctx: Any) -> None:
-    """No runnable ffmpeg binary: one line saying so, exit 2, no file."""
+    """No runnable ffmpeg binary: one line saying so, exit 1, no file."""
     import imageio_ffmpeg
     monkeypatch.setattr(imageio_ffmpeg, "get_ffmpeg_exe", lambda: str(tmp_path / "no-ffmpeg"))
     out = tmp_path / "eye.mp4"
     assert main(["export", "--duration", "0.5", "--fps", "10", "--size", "160x90",
-                 "--out", str(out)]) == 2
+                 "--out", str(out)]) == 1
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"eyeviewer export: error: --out {out}: the video encoder failed: "
                           "cannot start ffmpeg: ")

@@ -23,6 +23,7 @@ import multiprocessing as mp
 import os
 import shutil
 import signal
+import sys
 import time
 import traceback
 from collections import deque
@@ -31,7 +32,7 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any, Callable
 
-from ...interrupts import Terminated, deferred, raise_terminated, unblock
+from ...interrupts import Terminated, deferred, raise_terminated, received, unblock
 
 #: seconds the main process waits for workers to stop after SIGTERM before it kills them
 STOP_WAIT_S = 0.5
@@ -130,19 +131,27 @@ def worker_main(conn: Connection, factory: Callable[..., Any] | None) -> None:
         while True:
             job = conn.recv()
             if job is None:
-                return
+                break
             progress = _Progress(conn)
             try:
                 render_trial(job, factory, progress)
                 err = None
             except Exception as e:   # reported per trial; the other trials go on
+                if received() is not None:
+                    raise Terminated() from None     # SIGTERM surfaced as another error
                 if os.environ.get("EYEVIEWER_DEBUG"):
                     traceback.print_exc()
                 err = _error_line(e)
             progress.flush()
             conn.send(("done", job["trial"], err))
     except (Terminated, EOFError, BrokenPipeError):
-        return                # stopped by the main process, or it is gone
+        pass                  # stopped by the main process, or it is gone
+    # Everything is written and closed, the encoders are waited for: exit now.
+    # (Python's own shutdown, collecting numpy, GL and the EGL context, takes
+    # longer than a stop may.)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 # ------------------------------------------------------- in the main process
