@@ -28,6 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from eyeviewer.io import video  # noqa: E402
+from eyeviewer.pipelines import export as export_pipeline  # noqa: E402
 from eyeviewer.render import OffscreenRenderer, read_rgb  # noqa: E402
 from eyeviewer.sim import Params, Simulator  # noqa: E402
 
@@ -157,17 +158,17 @@ def main() -> int:
         print(f"  (whole frames, no reuse: {1.0 / statistics.median(full):6.1f} frames/s)")
 
     # the export in fresh processes: llvmpipe reads its thread count once, at the
-    # first GL context, and `eyeviewer export` sets it (video.EXPORT_ENV)
+    # first GL context, and `eyeviewer export` sets it (export_pipeline.EXPORT_ENV)
     runs = {}
     configs = [("as `eyeviewer export` runs it " + " ".join(f"{k}={v}" for k, v in
-                                                       video.EXPORT_ENV.items()), True),
-               ("with llvmpipe's thread pool (" + ", ".join(video.EXPORT_ENV) + " unset)",
+                                                       export_pipeline.EXPORT_ENV.items()), True),
+               ("with llvmpipe's thread pool (" + ", ".join(export_pipeline.EXPORT_ENV) + " unset)",
                 False)]
     for k in range(a.export_repeat):          # interleaved: the machine's speed drifts
         for name, export_env in configs:
-            env = {key: v for key, v in os.environ.items() if key not in video.EXPORT_ENV}
+            env = {key: v for key, v in os.environ.items() if key not in export_pipeline.EXPORT_ENV}
             if export_env:
-                video.apply_export_env(env)
+                export_pipeline.apply_export_env(env)
             # (the order within a process alternates: no bias from going first)
             cmd = [sys.executable, __file__, "--child-export", "--size", a.size,
                    "--fps", str(a.fps), "--export-frames", str(a.export_frames),

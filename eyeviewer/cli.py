@@ -10,6 +10,7 @@ from __future__ import annotations
 # before anything heavy loads (an interrupt during start-up exits cleanly too).
 import argparse
 import math
+import os
 import signal
 import sys
 from pathlib import Path
@@ -379,6 +380,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = interrupts.install()
     prog, command = "eyeviewer", None
     argv_given = argv
+    interrupted: int | None = None
     try:
         argv = list(sys.argv[1:] if argv is None else argv)
         if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
@@ -396,7 +398,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             note = INTERRUPTED.get(command or "", "")
             print(f"{prog}: interrupted ({signal.Signals(signum).name})"
                   + (f"; {note}" if note else ""), file=sys.stderr)
-            return interrupts.EXIT_STATUS[signum]
+            interrupted = interrupts.EXIT_STATUS[signum]
+            return interrupted
         if isinstance(e, CLIError):
             print(f"{e.prog}: error: {e}", file=sys.stderr)
             return e.exit_status
@@ -407,6 +410,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         interrupts.restore(previous)
         if argv_given is None:
+            if interrupted is not None:
+                # Cleaned up; exit with our status now.  (Python would kill
+                # itself with SIGINT at exit if the KeyboardInterrupt had once
+                # escaped code an extension ran while it was imported, even
+                # though it was caught since.)
+                sys.stdout.flush()
+                sys.stderr.flush()
+                os._exit(interrupted)
             # The process exits next: spare its shutdown the garbage collector's
             # passes over every loaded module's objects (scipy.signal's alone
             # took 0.2-0.5 s, too long for an interrupted command to stop).

@@ -129,14 +129,30 @@ def test_export_stops_with_its_encoder_and_leaves_nothing(tmp_path: Path, sig: i
     _no_process_left(proc.pid)
 
 
+def handles_sigterm(pid: int) -> bool:
+    """Whether process ``pid`` has a handler for SIGTERM (``SigCgt`` in /proc)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    caught = next(int(line.split()[1], 16) for line in status.splitlines()
+                  if line.startswith("SigCgt:"))
+    return bool(caught >> (signal.SIGTERM - 1) & 1)
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-@pytest.mark.parametrize("delay_s", [0.25, 0.5])
+@pytest.mark.parametrize("delay_s", [0.0, 0.05, 0.1, 0.2, 0.35, 0.5])
 def test_a_signal_during_start_up_exits_in_one_line(tmp_path: Path, sig: int,
                                                     delay_s: float) -> None:
-    """Signals in the first half second (imports, parsing, the start of the
-    simulation) exit with the signal's status and one line, no traceback."""
+    """Signals in the first half second after eyeviewer's first line of code ran
+    (the handlers are set first thing: then the imports, parsing, the start of
+    the simulation) exit with the signal's status and one line, no traceback.
+    (Before that, within Python's own start-up, Python's defaults apply.)"""
     proc = _start(["export", "--duration", "30", "--size", "64x36", "--out", "eye.mp4"],
                   tmp_path)
+    t0 = time.monotonic()
+    _wait_for(lambda: handles_sigterm(proc.pid), proc, 10, "the signal handlers")
+    assert time.monotonic() - t0 < 0.5        # Python's own start-up, before main()
     time.sleep(delay_s)
     assert proc.poll() is None
     dt, out, err = _interrupt(proc, sig, group=False)
