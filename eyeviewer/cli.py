@@ -376,7 +376,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     job failed part way, 2 bad input (or an output refused, or no display/EGL),
     130 / 143 interrupted by SIGINT / SIGTERM; always one line, no traceback.
     """
-    from . import interrupts      # first, before any heavy import (stdlib only)
+    from . import interrupts  # first, before any heavy import (stdlib only)
     previous = interrupts.install()
     prog, command = "eyeviewer", None
     argv_given = argv
@@ -395,6 +395,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BaseException as e:
         signum = interrupts.interrupted_by(e)
         if signum is not None:      # whatever the interrupt surfaced as
+            interrupts.ignore()     # a second Ctrl-C must not cut this line short
             note = INTERRUPTED.get(command or "", "")
             print(f"{prog}: interrupted ({signal.Signals(signum).name})"
                   + (f"; {note}" if note else ""), file=sys.stderr)
@@ -415,12 +416,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                 # itself with SIGINT at exit if the KeyboardInterrupt had once
                 # escaped code an extension ran while it was imported, even
                 # though it was caught since.)
-                sys.stdout.flush()
-                sys.stderr.flush()
+                for stream in (sys.stdout, sys.stderr):
+                    try:
+                        stream.flush()
+                    except (OSError, ValueError):
+                        pass
                 os._exit(interrupted)
             # The process exits next: spare its shutdown the garbage collector's
-            # passes over every loaded module's objects (scipy.signal's alone
-            # took 0.2-0.5 s, too long for an interrupted command to stop).
+            # passes over every loaded module's objects (with scipy loaded they
+            # cost tenths of a second).
             import gc
             gc.freeze()
 

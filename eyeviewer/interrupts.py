@@ -91,6 +91,14 @@ def restore(previous: dict[int, Any]) -> None:
         signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
 
 
+def ignore() -> None:
+    """Ignore SIGINT and SIGTERM from now on (the command is already stopping;
+    :func:`restore` undoes it)."""
+    if _in_main_thread():
+        for sig in SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
+
+
 def interrupted_by(exc: BaseException) -> int | None:
     """The signal that ``exc`` (whatever its class) comes from, or None: the one
     :func:`received` saw, else SIGINT for a KeyboardInterrupt and SIGTERM for a
@@ -124,19 +132,19 @@ def deferred(block_children: bool = False) -> Iterator[None]:
         held.append(signum)
 
     saved: dict[int, Any] = {}
-    for signum in SIGNALS:
-        old = signal.getsignal(signum)
+    for sig in SIGNALS:
+        old = signal.getsignal(sig)
         if old in (signal.SIG_IGN, signal.SIG_DFL, None):
             continue            # ignored, or nothing of ours to run: leave it
-        saved[signum] = old
-        signal.signal(signum, hold)
+        saved[int(sig)] = old
+        signal.signal(sig, hold)
     if block_children:
         signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
     try:
         yield
     finally:
-        for signum, old in saved.items():
-            signal.signal(signum, old)
+        for num, handler_ in saved.items():
+            signal.signal(num, handler_)
         if block_children:       # a signal held in the mask runs its handler now
             signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
         if held:
@@ -150,5 +158,5 @@ def unblock() -> None:
     signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
 
 
-__all__ = ["Terminated", "install", "restore", "deferred", "unblock", "received",
+__all__ = ["Terminated", "install", "restore", "deferred", "unblock", "received", "ignore",
            "interrupted_by", "raise_interrupt", "raise_terminated", "EXIT_STATUS"]

@@ -92,9 +92,8 @@ class Mp4Sink:
 
     The encoder runs outside this process: it never waits for Python's GIL, and
     the writer thread only converts and writes into the pipe (the write releases
-    the GIL).  Through PyAV, in this process, the same export kept only 1.6 of 2
-    CPUs busy and took 1.32x its encode-only time against 1.21x this way (median
-    of 5 interleaved pairs, 150 frames 1280x720).  Call with ``(H, W, 3)`` RGB
+    the GIL), so rendering and encoding use the CPUs together (an encoder in
+    this process, through PyAV, kept them less busy: README).  Call with ``(H, W, 3)`` RGB
     frames, ``(H * 3 // 2, W)`` yuv420p planes laid out as PyAV's ``to_ndarray``
     gives them, or :class:`Patch` es (a run of them starts with a whole frame);
     RGB is converted by :class:`Yuv420Frames` (FFmpeg's swscale, bilinear).
@@ -229,7 +228,7 @@ class Yuv420Frames:
     #: change reaches (swscale's vertical chroma filter: one chroma row either side)
     SPREAD = 2
     #: pixels converted beyond the pasted rectangle and then dropped, so that the
-    #: pasted samples see all their neighbours (2 suffice, measured; 8 for margin)
+    #: pasted samples see all their neighbours (2 suffice; 8 for margin)
     MARGIN = 8
 
     def __init__(self, size: tuple[int, int]) -> None:
@@ -355,9 +354,7 @@ def export_frames(frames: Iterator[Any], out: Path, kind: str,
 
 #: bytes of frames the writer's queue may hold, counted as whole RGB frames (12
 #: at 1280x720; the export's patches are smaller): the renderer runs ahead while
-#: the encoder is the slower one.  Measured at 1280x720, 150 frames: a queue of 16
-#: frames exported in 0.95x the time of one of 4 (median of 4 pairs), one of 48
-#: no faster than 16.
+#: the encoder is the slower one (a deeper queue gained nothing).
 QUEUE_BYTES = 32 << 20
 
 

@@ -164,8 +164,7 @@ def run_export(req: ExportRequest) -> ExportResult:
     (bad request, output refused, no EGL, encoder failed) and lets KeyboardInterrupt
     and :class:`~eyeviewer.interrupts.Terminated` through once nothing partial is
     left (the encoder stopped, the temporary files removed)."""
-    from ..io.video import EncoderError, export_frames, gaze_recording, iter_states, \
-        rendered_frames
+    from ..io.video import EncoderError, export_frames, gaze_recording, iter_states, rendered_frames
     from ..sim import Simulator
     check_request(req)
     w, h = req.size
@@ -177,7 +176,8 @@ def run_export(req: ExportRequest) -> ExportResult:
     factory = req.renderer_factory
     try:
         if factory is None:
-            from ..render import OffscreenRenderer as factory
+            from ..render import OffscreenRenderer
+            factory = OffscreenRenderer
         renderer = factory((w, h), eyes=1 if req.single_eye else 2,
                            plane_distance_m=req.params.geometry.plane_distance_m)
     except Exception as e:  # no EGL / GL 3.3

@@ -15,8 +15,13 @@ from _schematic import FailingRenderer, SchematicRenderer
 from eyeviewer.cli import main
 from eyeviewer.errors import OutputRefused, Unavailable
 from eyeviewer.io.atomic import OutputError
-from eyeviewer.pipelines.export import (EXPORT_ENV, ExportError, ExportRequest, parse_output,
-                                        run_export)
+from eyeviewer.pipelines.export import (
+    EXPORT_ENV,
+    ExportError,
+    ExportRequest,
+    parse_output,
+    run_export,
+)
 from eyeviewer.sim import Params, make_source
 
 GAZE = ("_physio.tsv.gz", "_physio.json", "_physioevents.tsv.gz", "_physioevents.json")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import csv
 import os
 import stat
-from dataclasses import replace
+from dataclasses import FrozenInstanceError, replace
 from pathlib import Path
 
 import numpy as np
@@ -15,8 +15,14 @@ from _schematic import SchematicRenderer
 
 from eyeviewer.errors import BadInput
 from eyeviewer.io.gaze import read_bids_physio
-from eyeviewer.pipelines.stimuli import (StimuliError, StimuliRequest, parse_conditions,
-                                         rotation, run_stimuli, trial_seed)
+from eyeviewer.pipelines.stimuli import (
+    StimuliError,
+    StimuliRequest,
+    parse_conditions,
+    rotation,
+    run_stimuli,
+    trial_seed,
+)
 from eyeviewer.sim import Params, make_source
 
 
@@ -220,6 +226,6 @@ def test_side_by_side_with_the_gl_renderer(tmp_path):
 
 def test_request_is_frozen(tmp_path):
     req = _req(tmp_path)
-    with pytest.raises(Exception):
+    with pytest.raises(FrozenInstanceError):
         req.trials = 3      # type: ignore[misc]
     assert replace(req, trials=3).trials == 3

@@ -49,7 +49,8 @@ def _renderer(factory: Callable[..., Any] | None, size: tuple[int, int],
     key = (size, distance_m)
     if key not in _RENDERERS:
         if factory is None:
-            from ...render import OffscreenRenderer as factory
+            from ...render import OffscreenRenderer
+            factory = OffscreenRenderer
         _RENDERERS[key] = factory(size, eyes=2, plane_distance_m=distance_m)
     return _RENDERERS[key]
 
@@ -75,13 +76,14 @@ class _Progress:
 def render_trial(job: dict[str, Any], factory: Callable[..., Any] | None,
                  progress: Any) -> None:
     """Render and write one trial (videos, gaze data, then its marker)."""
+    import json
+
     import numpy as np
 
     from ...io.atomic import atomic_file
     from ...io.gaze import write_gaze
     from ...io.video import export_frames, frame_count, gaze_recording, iter_states
     from ...sim import Simulator
-    import json
     Path(job["marker"]).unlink(missing_ok=True)    # (re)rendered: not complete until the end
     fps, duration = job["fps"], job["duration_s"]
     n = frame_count(duration, fps)
