@@ -107,3 +107,32 @@ def test_deferred_holds_a_signal_until_the_block_ends() -> None:
     finally:
         interrupts.restore(previous)
     assert steps[-1] == "quiet"
+
+
+def test_stimuli_with_failed_trials_reports_each_and_exits_1(monkeypatch: Any, capsys: Any,
+                                                              tmp_path: Any) -> None:
+    """cmd_stimuli prints each failed trial and the summary; main's last line and
+    status 1 say the job failed part way."""
+    import eyeviewer.pipelines.stimuli as stimuli
+    from eyeviewer import cli
+
+    def fake(req: Any) -> Any:
+        assert req.trials == 3 and req.out == tmp_path / "s"
+        return stimuli.StimuliResult(tmp_path / "s" / "manifest.csv", 3, [1, 3], 0, 2,
+                                     {2: "EncoderError: disk full"})
+    monkeypatch.setattr(stimuli, "run_stimuli", fake)
+    assert cli.main(["stimuli", "--trials", "3", "--out", str(tmp_path / "s")]) == 1
+    out, err = capsys.readouterr()
+    assert out == f"{tmp_path / 's' / 'manifest.csv'}\n"
+    assert err.splitlines() == [
+        "eyeviewer stimuli: trial 2 failed: EncoderError: disk full",
+        "2 of 3 trials complete (0 already done, 2 rendered, 1 failed)",
+        "eyeviewer stimuli: error: 1 of 3 trials failed (see above); a rerun redoes them"]
+
+
+@pytest.mark.parametrize("out", ["", "a\tb"])
+def test_stimuli_bad_out_names_exit_2(capsys: Any, out: str) -> None:
+    from eyeviewer import cli
+    assert cli.main(["stimuli", "--trials", "1", "--out", out]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("eyeviewer stimuli: error: --out") and len(err.splitlines()) == 1
