@@ -37,6 +37,10 @@ def frame_count(duration_s: float, fps: int) -> int:
     return max(1, int(round(duration_s * fps)))
 
 
+#: seconds an aborted export waits for its writer thread
+ABORT_WAIT_S = 0.3
+
+
 class _Writer:
     """A thread that consumes frames from a bounded queue and writes them."""
 
@@ -69,17 +73,31 @@ class _Writer:
         self._q.put(frame)
 
     def close(self, abort: bool = False) -> None:
-        if abort:
-            self._abort.set()
-            while True:           # drop queued frames so the thread sees STOP quickly
+        """Wait for the queued frames to be written (``abort``: drop them, and wait
+        at most :data:`ABORT_WAIT_S` for the thread)."""
+        if not abort:
+            self._q.put(self._STOP)
+            self._t.join()
+            if self.error is not None:
+                raise self.error
+            return
+        self._abort.set()
+        while True:               # drop queued frames so the thread sees STOP quickly
+            try:
+                self._q.put_nowait(self._STOP)
+                break
+            except queue.Full:
                 try:
                     self._q.get_nowait()
                 except queue.Empty:
-                    break
-        self._q.put(self._STOP)
-        self._t.join()
-        if self.error is not None and not abort:
-            raise self.error
+                    pass
+        # a thread stuck in its sink (the encoder is already stopped) is a daemon:
+        # it must not hold up an interrupted command
+        self._t.join(ABORT_WAIT_S)
+
+    @property
+    def alive(self) -> bool:
+        return self._t.is_alive()
 
 
 class EncoderError(Failed):
@@ -164,10 +182,13 @@ class Mp4Sink:
         except OSError:
             pass
         self._p.wait()
+
+    def release(self) -> None:
+        """Close the pipe and the log after :meth:`abort` (once no thread writes)."""
         try:
             if self._p.stdin is not None:
                 self._p.stdin.close()
-        except OSError:
+        except (OSError, ValueError):
             pass
         self._log.close()
 
@@ -190,6 +211,9 @@ class PngSink:
         pass
 
     def abort(self) -> None:
+        pass
+
+    def release(self) -> None:
         pass
 
 
@@ -375,4 +399,6 @@ def _drain(frames: Iterator[Any], sink: Any, progress: Any) -> None:
             sink.abort()       # first: a writer blocked on a stalled encoder is freed
             if writer is not None:
                 writer.close(abort=True)
+            if writer is None or not writer.alive:
+                sink.release()
         raise
