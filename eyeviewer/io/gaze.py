@@ -40,6 +40,7 @@ from typing import IO, TYPE_CHECKING, Any, Callable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import OutputRefused
 from ..sim.recording import COLUMN_INFO, COLUMNS, LABELS, NS, Recording, SampleBlock
 from . import bids
 from .atomic import OutputError, atomic_file, atomic_files, check_writable_dir
@@ -55,7 +56,7 @@ except ImportError:  # pragma: no cover - isal is a dependency; zlib is the fall
     import zlib as _zlib  # type: ignore[no-redef]
 
 
-class GazeWriteError(OSError):
+class GazeWriteError(OutputRefused, OSError):
     """Gaze output cannot be written; the message says where and why."""
 
 
@@ -369,6 +370,8 @@ def write_gaze(rec: Recording, out: Path, fmt: str = "bids", subject: str = "01"
     :class:`GazeWriteError` (one-line message) if ``out`` cannot be written.
     """
     out = Path(out)
+    if stem is not None and fmt not in ("bids", "csv"):
+        raise ValueError(f"stem= is for the bids and csv formats, not {fmt!r}")
     try:
         with GazeStream(out, fmt, GazeMeta.of(rec), subject, stem) as gs:
             gs.write(rec.samples)

@@ -54,6 +54,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import BadInput
 from ..analysis.measure import CODES, OTHER, Labelled
 from ..sim.geometry import pixels_to_deg
 from ..sim.sources import SourceError
@@ -73,7 +74,7 @@ READ_OPTIONS = ("units", "time_unit", "screen_px", "screen_m", "distance_m")
 _SNIFF = 65536
 
 
-class RecordingError(ValueError):
+class RecordingError(BadInput, ValueError):
     """A recording cannot be read (one line naming the file and what is wrong)."""
 
 
