@@ -562,7 +562,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     interrupted: int | None = None
     try:
         argv = list(sys.argv[1:] if argv is None else argv)
-        if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
+        if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help", "--version"):
             argv = ["view", *argv]
         if not argv[0].startswith("-"):      # (until the parser confirms it)
             command, prog = argv[0], f"eyeviewer {argv[0]}"

@@ -20,10 +20,6 @@ import eyeviewer
 ROOT = Path(eyeviewer.__file__).parent
 PACKAGE = "eyeviewer"
 
-#: cycles another branch of issue 13 removes (h2: io/asc <-> io/gaze); each one is
-#: checked by its own strict xfail below, so the marker must go once it is merged
-KNOWN_CYCLES: list[frozenset[str]] = [frozenset({"eyeviewer.io.asc", "eyeviewer.io.gaze"})]
-
 
 def _modules() -> dict[str, Path]:
     mods = {}
@@ -169,15 +165,8 @@ def test_the_graph_sees_relative_absolute_and_lazy_imports():
 
 
 def test_no_import_cycles():
-    found = [c for c in cycles(GRAPH) if frozenset(c) not in KNOWN_CYCLES]
+    found = cycles(GRAPH)
     assert not found, "import cycles: " + "; ".join(_path(GRAPH, c) for c in found)
-
-
-@pytest.mark.xfail(strict=True, reason="h2's branch removes io/asc <-> io/gaze; "
-                   "once merged this passes: delete KNOWN_CYCLES' entry and this marker")
-@pytest.mark.parametrize("known", KNOWN_CYCLES, ids=lambda c: "-".join(sorted(c)))
-def test_known_cycle_removed_by_h2_is_gone(known):
-    assert frozenset(known) not in [frozenset(c) for c in cycles(GRAPH)]
 
 
 # ------------------------------------------------------- the simulation reads no files
@@ -187,7 +176,9 @@ SIM = sorted(m for m in MODULES if m == "eyeviewer.sim" or m.startswith("eyeview
 #: files and parse no command lines
 SIM_ALLOWED = {"numpy", "scipy", "__future__", "math", "dataclasses", "typing", "functools",
                "collections", "itertools", "enum", "abc", "bisect", "heapq", "numbers",
-               "operator", "warnings"}
+               "operator", "warnings",
+               # sim/__init__ loads its names on first use (import_module of its own modules)
+               "importlib"}
 
 #: calls that read or write files (``Path.read_text``, ``np.load``, ``tomllib.load``, ...)
 FILE_CALLS = {"open", "read_text", "read_bytes", "write_text", "write_bytes", "load", "dump",
@@ -234,8 +225,13 @@ def test_sim_does_no_file_io(module):
     assert not hits, f"{path.name} does file IO or imports what does: " + "; ".join(hits)
 
 
+#: the package's modules sim may import: the error hierarchy (standard library only)
+SIM_PACKAGE_ALLOWED = {"eyeviewer.errors"}
+
+
 @pytest.mark.parametrize("module", SIM)
 def test_sim_imports_nothing_else_of_the_package(module):
     outside = {m for m in GRAPH[module] if not (m == "eyeviewer.sim" or
-                                                  m.startswith("eyeviewer.sim."))}
+                                                  m.startswith("eyeviewer.sim."))
+               and m not in SIM_PACKAGE_ALLOWED}
     assert not outside, f"{module} imports {sorted(outside)}"

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -244,6 +246,34 @@ def window_stats(rows: NDArray[np.float64]) -> dict[str, float]:
             "pow_floor": float(np.nanmedian(hi)) if np.isfinite(hi).any() else nan}
 
 
+def after_swing(recs: list[Labelled], after_s: float = 0.04) -> dict[str, float]:
+    """The post-saccadic swing of saccades over 2 deg, along the saccade: ``after_min_ms``
+    (median time from the saccade's end to the lowest point in the ``after_s`` after it)
+    and ``after_rebound_ratio`` (median rise after that point / median fall to it: an
+    oscillation's decay per half cycle)."""
+    tmin, fall, rise = [], [], []
+    for rec in recs:
+        m = int(round(after_s * rec.rate_hz))
+        for a, b, k in runs(rec.label):
+            if k != SAC or b + m > rec.t.size:
+                continue
+            dx, dy = rec.x[b - 1] - rec.x[a], rec.y[b - 1] - rec.y[a]
+            amp = math.hypot(dx, dy)
+            seg_x, seg_y = rec.x[b - 1:b + m], rec.y[b - 1:b + m]
+            if amp < 2 or not (np.isfinite(seg_x).all() and np.isfinite(seg_y).all()):
+                continue
+            along = ((seg_x - seg_x[0]) * dx + (seg_y - seg_y[0]) * dy) / amp
+            j = int(np.argmin(along))
+            tmin.append(j / rec.rate_hz * 1e3)
+            fall.append(-along[j])
+            rise.append(along[j:].max() - along[j])
+    nan = float("nan")
+    if len(tmin) < 5 or np.median(fall) <= 0:
+        return {"after_min_ms": nan, "after_rebound_ratio": nan}
+    return {"after_min_ms": float(np.median(tmin)),
+            "after_rebound_ratio": float(np.median(rise) / np.median(fall))}
+
+
 def summary(recs: list[Labelled]) -> dict[str, float]:
     """The statistics of lookAtPoint_EL's README table, over a set of recordings.
 
@@ -317,6 +347,7 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         else float("nan")
     after_back = float(np.median(sf[:, SAC_FEATURES.index("after_back")])) if sf.size \
         else float("nan")
+    swing = after_swing(recs)
     return {
         "fix_dur_median_ms": float(np.median(fd)) if fd else float("nan"),
         "fix_dur_q25_ms": float(np.percentile(fd, 25)) if fd else float("nan"),
@@ -339,7 +370,7 @@ def summary(recs: list[Labelled]) -> dict[str, float]:
         "blink_per_min": len(bl) / dur_s * 60 if dur_s else float("nan"),
         "blink_dur_median_ms": float(np.median(bl)) if bl else float("nan"),
         "min_interval_ms": min_dt * 1e3,
-        "after_peak_speed": after_speed, "after_back_deg": after_back,
+        "after_peak_speed": after_speed, "after_back_deg": after_back, **swing,
         "peak_factor": float(np.median([s.peak_velocity * s.duration_s / s.amplitude
                                         for s in sacs if s.amplitude > 3]))
         if any(s.amplitude > 3 for s in sacs) else float("nan"),

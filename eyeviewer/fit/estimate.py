@@ -15,8 +15,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..analysis.measure import (BLINK, FIX, PSO, SAC, Labelled, runs, saccades,
-                                window_rows)
+from ..analysis.measure import (BLINK, FIX, PSO, SAC, Labelled, after_swing, runs,
+                                saccades, window_rows)
 from ..sim.params import COLOURED_RATIO, Params, field_info
 
 #: saccades below this amplitude (deg) are microsaccades or corrective saccades
@@ -254,8 +254,21 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
             est.set("pso.overshoot_sd", float(np.std(resid)), None, len(withp),
                     "residual SD (log units)")
             est.values["pso.enabled"] = Estimate(True, None, len(withp), "PSOs present")
-        est.keep("pso.freq_hz", "not separable from the PSO length with labelled data")
-        est.keep("pso.damping", "not separable from the PSO length with labelled data")
+        sw = after_swing(recs)
+        if math.isfinite(sw["after_min_ms"]) and math.isfinite(sw["after_rebound_ratio"]):
+            # an oscillator released from its overshoot is lowest half a period later,
+            # and each half cycle keeps exp(-pi zeta / sqrt(1 - zeta^2)) of the swing
+            n_sw = sum(1 for s_ in sacs if s_.amp >= 2)
+            est.set("pso.freq_hz", 1e3 / (2.0 * max(sw["after_min_ms"], 1.0)), None, n_sw,
+                    "half a period: the time from the saccade's end to the swing's lowest "
+                    "point (median, saccades over 2 deg); no bootstrap SE")
+            r = min(max(sw["after_rebound_ratio"], 0.02), 0.98)
+            est.set("pso.damping", -math.log(r) / math.hypot(math.pi, math.log(r)), None, n_sw,
+                    "the rebound after the lowest point / the swing to it (medians); "
+                    "no bootstrap SE")
+        else:
+            est.keep("pso.freq_hz", "too few saccades over 2 deg with 40 ms after them")
+            est.keep("pso.damping", "too few saccades over 2 deg with 40 ms after them")
     # ----- fixational movements and tracker noise (structure function in fixations)
     fix = [(k, a, b) for k, r in enumerate(recs) for a, b, lab in runs(r.label) if lab == FIX]
     fs = recs[0].rate_hz
@@ -522,10 +535,15 @@ def _windows(recs: list[Labelled], est: Estimates, rng: np.random.Generator) -> 
         def sigma(idx: np.ndarray) -> float:
             return math.sqrt(10 ** float(np.median(floor[idx.astype(int)])) / (2 * w2))
         v, se = _boot(items, sigma, rng)
+        how = "periodogram of fixation windows over 0.3-0.45 of the rate"
+        sess = est.values.get("tracker.session_level_sd")
+        if sess is not None and sess.value > 0:
+            # the recordings' own levels: their mean is known to sd / sqrt(recordings)
+            se = math.hypot(se, v * sess.value / math.sqrt(len(recs)))
+            how += "; SE includes the spread between recordings"
         est.set("tracker.noise", "white", None, len(rows),
                 f"the noise floor is flat (log-log slope {slope:+.2f} over 0.15-0.45 of the rate)")
-        est.set("tracker.sigma_deg", v, se, len(rows),
-                "periodogram of fixation windows over 0.3-0.45 of the rate")
+        est.set("tracker.sigma_deg", v, se, len(rows), how)
         for k in ("tracker.rms_s2s_deg", "tracker.std_deg"):
             est.values.pop(k, None)
             est.keep(k, "the noise is white (tracker.sigma_deg)")
@@ -536,7 +554,8 @@ def _windows(recs: list[Labelled], est: Estimates, rng: np.random.Generator) -> 
 #: corrected by simulation: resynthesise, measure the same way, move the parameter by
 #: the difference (indirect inference, two rounds).  Updates: ``add`` the difference,
 #: ``mul`` by the ratio to the exponent, ``log10`` by 10 to the difference times the
-#: exponent (for log powers), ``lag`` by the ratio of log correlations
+#: exponent (for log powers), ``lag`` by the ratio of log correlations (or decay
+#: ratios) to the exponent
 CALIBRATED = (
     ("saccade.peak_time_large", "peak_time_frac", "add", 1.0),
     ("tracker.rms_s2s_deg", "rms_s2s_deg", "mul", 1.0),
@@ -554,6 +573,9 @@ CALIBRATED = (
     ("freeview.amplitude_median_deg", "large_sac_amp_median", "mul", 0.5),
     # the PSO's swing back sets its size
     ("pso.overshoot_deg", "after_back_deg", "mul", 1.0),
+    # the swing's timing and its rebound: the oscillation's frequency and damping
+    ("pso.freq_hz", "after_min_ms", "mul", -1.0),
+    ("pso.damping", "after_rebound_ratio", "lag", -1.0),
 )
 
 
@@ -584,7 +606,7 @@ def _calibrate(params: Params, recs: list[Labelled], est: Estimates, rounds: int
                 new = cur * 10 ** ((t - g) * power)
             elif how == "lag":      # a correlation r ~ exp(-lag / tau)
                 lg, lt = (math.log(min(max(v, 0.02), 0.98)) for v in (g, t))
-                new = cur * lg / lt
+                new = cur * (lg / lt) ** power
             else:
                 new = cur * (t / g) ** power
             changes[dotted] = new

@@ -370,8 +370,6 @@ def write_gaze(rec: Recording, out: Path, fmt: str = "bids", subject: str = "01"
     :class:`GazeWriteError` (one-line message) if ``out`` cannot be written.
     """
     out = Path(out)
-    if stem is not None and fmt not in ("bids", "csv"):
-        raise ValueError(f"stem= is for the bids and csv formats, not {fmt!r}")
     try:
         with GazeStream(out, fmt, GazeMeta.of(rec), subject, stem) as gs:
             gs.write(rec.samples)

@@ -13,7 +13,9 @@ def _set(params, seeds):
 
 
 def test_same_model_is_at_chance_and_chapter_vs_human_is_not():
-    human = load_preset("human")
+    # one run's noise level (tracker.session_level_sd draws one per seed: two runs a
+    # side would be two pairs of people, rightly told apart)
+    human = load_preset("human").replace(**{"tracker.session_level_sd": 0.0})
     a, b = _set(human, (1, 2)), _set(human, (3, 4))
     fa = np.vstack([fixation_features(r) for r in a])
     fb = np.vstack([fixation_features(r) for r in b])

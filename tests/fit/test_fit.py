@@ -112,7 +112,7 @@ def test_segmentation_finds_the_true_saccades(synthetic):
 # amplitude, PSO overshoot and its exponent); pso.probability came out 2.6 SE high
 # with this fixture's seeds although covered in 10 of 10 draws there.
 @pytest.mark.parametrize("dotted", ["saccade.d_ms_per_deg", "saccade.d0_ms",
-                                    "saccade.duration_sd", "tracker.std_deg",
+                                    "saccade.duration_sd", "drift.velocity_rms_deg_s",
                                     "blink.rate_per_min", "fixation.mean_s",
                                     "corrective.probability"])
 def test_fit_recovers_its_own_parameters(fitted, human, dotted):
@@ -123,6 +123,20 @@ def test_fit_recovers_its_own_parameters(fitted, human, dotted):
     true = getattr(getattr(human, g), f)
     assert e.se is not None and e.se > 0
     assert abs(e.value - true) <= 3 * e.se, (e.value, true, e.se)
+
+
+def test_fit_recovers_the_tracker_noise_level_on_a_log_scale(fitted, human):
+    """The white noise's level: each recording draws its own (tracker.session_level_sd),
+    so the fitted level is the recordings' and its uncertainty is lognormal: the log
+    ratio to the truth within 3 of the fit's relative SE (which includes the spread
+    between recordings)."""
+    e = fitted.estimates.values["tracker.sigma_deg"]
+    assert fitted.params.tracker.noise == "white"
+    sls = human.tracker.session_level_sd
+    assert sls > 0
+    se_log = e.se / e.value
+    assert se_log >= sls / math.sqrt(4) * 0.99     # the spread between recordings is in it
+    assert abs(math.log(e.value / human.tracker.sigma_deg)) <= 3 * se_log, (e.value, se_log)
 
 
 def test_report_is_self_contained(fitted, tmp_path):
