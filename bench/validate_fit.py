@@ -2,8 +2,8 @@
 
     python bench/validate_fit.py [--draws 5] [--duration 100] [--recordings 4]
 
-Each draw varies five parameters of the `human` preset (main-sequence slope, drift,
-tracker noise, PSO overshoot, microsaccade amplitude), simulates `--recordings`
+Each draw varies six parameters of the `human` preset (main-sequence slope, drift
+walk and persistent drift, tracker noise, PSO overshoot, microsaccade amplitude), simulates `--recordings`
 recordings of `--duration` s (ground-truth labels), fits them together over the
 `human` preset, and checks whether each true value lies in the estimate's 95 %
 bootstrap interval.  Prints the coverage per parameter (target: 90 %), and the
@@ -26,7 +26,8 @@ from eyeviewer.sim import simulate
 KEYS = ("saccade.d_ms_per_deg", "saccade.d0_ms", "saccade.duration_sd",
         "saccade.peak_time_large", "pso.probability", "pso.overshoot_deg",
         "pso.overshoot_exponent", "microsaccade.amplitude_median_deg", "microsaccade.rate_hz",
-        "drift.diffusion_deg2_s", "tracker.rms_s2s_deg", "tracker.std_deg",
+        "drift.diffusion_deg2_s", "drift.velocity_rms_deg_s", "drift.velocity_tau_s",
+        "tracker.sigma_deg", "tracker.session_level_sd", "pso.freq_hz", "pso.damping",
         "blink.rate_per_min", "corrective.gain_mean", "corrective.probability",
         "corrective.latency_mean_ms", "fixation.mean_s", "freeview.amplitude_median_deg")
 
@@ -40,6 +41,7 @@ def main() -> None:
     human = load_preset("human")
     rng = np.random.default_rng(0)
     hits = {k: 0 for k in KEYS}
+    with_iv = {k: 0 for k in KEYS}
     rel = {k: [] for k in KEYS}
     times = []
     c2st_fix: list[float] = []
@@ -48,7 +50,8 @@ def main() -> None:
         p = human.replace(**{
             "saccade.d_ms_per_deg": float(rng.uniform(2.0, 3.0)),
             "drift.diffusion_deg2_s": float(rng.uniform(0.01, 0.05)),
-            "tracker.rms_s2s_deg": float(rng.uniform(0.015, 0.03)),
+            "tracker.sigma_deg": float(rng.uniform(0.015, 0.03)),
+            "drift.velocity_rms_deg_s": float(rng.uniform(0.2, 0.6)),
             "pso.overshoot_deg": float(rng.uniform(0.1, 0.3)),
             "microsaccade.amplitude_median_deg": float(rng.uniform(0.3, 0.7))})
         recs = [Labelled.from_recording(simulate(a.duration, seed=1000 * d + i, params=p))
@@ -69,6 +72,7 @@ def main() -> None:
             if e is None:
                 continue
             iv = e.interval()
+            with_iv[k] += iv is not None
             hits[k] += bool(iv is not None and iv[0] <= true <= iv[1])
             rel[k].append((e.value - true) / true)
     print(f"{a.draws} draws x {a.recordings} x {a.duration:g} s; fit median "
@@ -76,7 +80,8 @@ def main() -> None:
     print(f"{'parameter':38s} {'coverage':>9s} {'median rel. error':>18s}")
     for k in KEYS:
         r = rel[k]
-        print(f"{k:38s} {hits[k]:4d}/{a.draws:<4d} {np.median(r) * 100 if r else float('nan'):+17.1f}%")
+        cov = f"{hits[k]:4d}/{a.draws:<4d}" if with_iv[k] else f"{'no SE':>9s}"
+        print(f"{k:38s} {cov} {np.median(r) * 100 if r else float('nan'):+17.1f}%")
     print(f"C2ST simulate(P) vs simulate(fit(simulate(P))) over the draws: fixation windows "
           f"median {np.median(c2st_fix):.3f} (range {min(c2st_fix):.3f} to {max(c2st_fix):.3f}), "
           f"saccades median {np.median(c2st_sac):.3f} ({min(c2st_sac):.3f} to "
