@@ -27,10 +27,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from eyeviewer.io import video  # noqa: E402
-from eyeviewer.pipelines import export as export_pipeline  # noqa: E402
-from eyeviewer.render import OffscreenRenderer, read_rgb  # noqa: E402
-from eyeviewer.sim import Params, Simulator  # noqa: E402
+from eyeviewer.io import video
+from eyeviewer.pipelines import export as export_pipeline
+from eyeviewer.render import OffscreenRenderer, read_rgb
+from eyeviewer.sim import Params, Simulator
 
 
 def _spin(n: int) -> int:

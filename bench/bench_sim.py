@@ -72,8 +72,9 @@ def main() -> None:
             sim.pop_samples()
             steps.append(time.perf_counter_ns() - t0)
         st = np.array(steps) / 1e6
-        print(f"streaming advance(1/60) + pop_samples, {name} source: median {np.median(st):.3f} ms, "
-              f"p99 {np.percentile(st, 99):.3f} ms, max {st.max():.3f} ms (target < 1 ms)")
+        print(f"streaming advance(1/60) + pop_samples, {name} source: "
+              f"median {np.median(st):.3f} ms, p99 {np.percentile(st, 99):.3f} ms, "
+              f"max {st.max():.3f} ms (target < 1 ms)")
 
 
 if __name__ == "__main__":

@@ -76,7 +76,8 @@ def main() -> None:
     print(f"{'parameter':38s} {'coverage':>9s} {'median rel. error':>18s}")
     for k in KEYS:
         r = rel[k]
-        print(f"{k:38s} {hits[k]:4d}/{a.draws:<4d} {np.median(r) * 100 if r else float('nan'):+17.1f}%")
+        med = np.median(r) * 100 if r else float("nan")
+        print(f"{k:38s} {hits[k]:4d}/{a.draws:<4d} {med:+17.1f}%")
     print(f"C2ST simulate(P) vs simulate(fit(simulate(P))) over the draws: fixation windows "
           f"median {np.median(c2st_fix):.3f} (range {min(c2st_fix):.3f} to {max(c2st_fix):.3f}), "
           f"saccades median {np.median(c2st_sac):.3f} ({min(c2st_sac):.3f} to "

@@ -98,7 +98,7 @@ class _Parser(argparse.ArgumentParser):
         ns, extras = super().parse_known_args(out, namespace)
         return ns, extras
 
-    def parse_args(self, args: Any = None, namespace: Any = None) -> Any:  # type: ignore[override]
+    def parse_args(self, args: Any = None, namespace: Any = None) -> Any:
         ns, extras = self.parse_known_args(args, namespace)
         if extras:
             sub = self._command_parser(ns)

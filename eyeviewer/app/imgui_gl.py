@@ -45,6 +45,14 @@ void main() {
 """
 
 
+def uniform(prog: moderngl.Program, name: str) -> moderngl.Uniform:
+    """The uniform ``name`` of ``prog`` (``prog[name]`` may also be a block or an attribute)."""
+    member = prog[name]
+    if not isinstance(member, moderngl.Uniform):
+        raise TypeError(f"{name!r} is not a uniform of the program")
+    return member
+
+
 def _view(address: int, nbytes: int) -> memoryview:
     """A zero-copy view of ``nbytes`` bytes of C memory at ``address``."""
     return memoryview((ctypes.c_char * nbytes).from_address(address)).cast("B")
@@ -63,7 +71,7 @@ class ImguiRenderer:
             raise RuntimeError("create the imgui context before the renderer")
         self.ctx = ctx
         self.prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
-        self.prog["Texture"].value = 0
+        uniform(self.prog, "Texture").value = 0
         self._vbo = ctx.buffer(reserve=1 << 18, dynamic=True)
         self._ibo = ctx.buffer(reserve=1 << 17, dynamic=True)
         self._vao = self._make_vao()
@@ -113,9 +121,9 @@ class ImguiRenderer:
                 t.write(block.tobytes(), viewport=(r.x, r.y, r.w, r.h))
             tex.status = imgui.ImTextureStatus.ok
         elif st == imgui.ImTextureStatus.want_destroy:
-            t = self._textures.pop(int(tex.tex_id), None)
-            if t is not None:
-                t.release()
+            gone = self._textures.pop(int(tex.tex_id), None)
+            if gone is not None:
+                gone.release()
             tex.set_tex_id(0)
             tex.status = imgui.ImTextureStatus.destroyed
 
@@ -131,18 +139,20 @@ class ImguiRenderer:
             return
         ctx = self.ctx
         ox, oy = draw_data.display_pos.x, draw_data.display_pos.y
-        l, r, t, b = ox, ox + dw, oy, oy + dh
-        self.prog["ProjMtx"].write(np.array([
-            2.0 / (r - l), 0, 0, 0,
-            0, 2.0 / (t - b), 0, 0,
+        left, right, top, bottom = ox, ox + dw, oy, oy + dh
+        uniform(self.prog, "ProjMtx").write(np.array([
+            2.0 / (right - left), 0, 0, 0,
+            0, 2.0 / (top - bottom), 0, 0,
             0, 0, -1, 0,
-            (r + l) / (l - r), (t + b) / (b - t), 0, 1], dtype="f4").tobytes())
+            (right + left) / (left - right), (top + bottom) / (bottom - top), 0, 1],
+            dtype="f4").tobytes())
         ctx.viewport = (0, 0, fb_w, fb_h)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         ctx.enable(moderngl.BLEND)
-        ctx.blend_equation = moderngl.FUNC_ADD
-        ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA,
-                          moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)
+        # moderngl's stubs allow only pairs; an int and a 4-tuple (separate alpha) are documented
+        ctx.blend_equation = moderngl.FUNC_ADD  # type: ignore[assignment]
+        ctx.blend_func = (moderngl.SRC_ALPHA,  # type: ignore[assignment]
+                          moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)
         vsize, isize = imgui.VERTEX_SIZE, imgui.INDEX_SIZE
         try:
             for cl in draw_data.cmd_lists:

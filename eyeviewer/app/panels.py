@@ -101,6 +101,9 @@ class Layout:
 
 def layout(width: int, height: int, show_panels: bool, n_sides: int) -> Layout:
     """Controls on the right, plots at the bottom, the eye pair(s) in the rest."""
+    controls: tuple[int, int, int, int] | None
+    plots: tuple[int, int, int, int] | None
+    eyes: tuple[tuple[int, int, int, int], ...]
     if show_panels:
         cw = min(CONTROLS_W, width // 2)
         ph = min(PLOTS_H, height // 2)
@@ -324,8 +327,9 @@ def _psd_plot(app: AppState, height: float) -> None:
             implot.setup_axis_limits(implot.ImAxis_.y1, 1e-8, 1e-3, implot.Cond_.always)
         implot.setup_legend(implot.Location_.north_east)
         if psd is not None:
-            implot.plot_line("PSD", psd.f_plot, psd.p_plot,
-                             implot.Spec(line_color=_COLORS["clean eye"]))
+            if psd.f_plot is not None and psd.p_plot is not None:
+                implot.plot_line("PSD", psd.f_plot, psd.p_plot,
+                                 implot.Spec(line_color=_COLORS["clean eye"]))
             if psd.slope is not None and psd.fit_band_hz is not None:
                 f = np.array(psd.fit_band_hz)
                 lf = np.log10(f)

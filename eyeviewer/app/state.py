@@ -81,7 +81,8 @@ def sample_events(sim: Simulator, block: object) -> NDArray[np.float64]:
     lab = block["label"]  # type: ignore[index]
     seg = sim.timeline
     i = np.clip(np.searchsorted(seg["t0"], t, side="right") - 1, 0, max(seg.n - 1, 0))
-    ev = np.where(lab == 3, EV_PSO, np.where(lab == 2, EV_BLINK, np.where(lab == 1, EV_SAC, EV_FIX)))
+    ev = np.where(lab == 3, EV_PSO,
+                  np.where(lab == 2, EV_BLINK, np.where(lab == 1, EV_SAC, EV_FIX)))
     if seg.n:
         ev = np.where((lab == 1) & (seg["sub"][i] == 2), EV_MICRO, ev)
     return ev.astype(np.float64)
@@ -225,7 +226,8 @@ def fixational_stats(sim: Simulator, window_s: float) -> tuple[float | None, flo
     t_start = t_end - int(window_s * NS)
     sel = (seg["t1"] > t_start) & (seg["t0"] < t_end)
     fix = sel & (seg["kind"] == 0)
-    fix_s = float(np.sum(np.minimum(seg["t1"][fix], t_end) - np.maximum(seg["t0"][fix], t_start))) / NS
+    fix_s = float(np.sum(np.minimum(seg["t1"][fix], t_end)
+                         - np.maximum(seg["t0"][fix], t_start))) / NS
     micro = int(np.sum(sel & (seg["kind"] == 1) & (seg["sub"] == 2)))
     rate = micro / fix_s if fix_s > 0 and sim.params.microsaccade.enabled else None
     d = None
@@ -566,7 +568,7 @@ def save_preset(app: AppState, path: str) -> None:
         from ..io.presets import save_preset as _save
         _save(app.edited[0].params, path)
         app.message = f"saved {path}"
-    except Exception as e:  # noqa: BLE001  (shown in the status line, not raised)
+    except Exception as e:  # shown in the status line, not raised
         app.message = f"cannot save {path}: {e}"
 
 
@@ -574,7 +576,7 @@ def load_preset(app: AppState, path: str) -> None:
     try:
         from ..io.presets import load_preset as _load
         params = _load(path)
-    except Exception as e:  # noqa: BLE001
+    except Exception as e:
         app.message = f"cannot load {path}: {e}"
         return
     set_params(app, params)

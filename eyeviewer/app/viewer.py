@@ -29,7 +29,7 @@ def display_problem() -> str | None:
         return "neither DISPLAY nor WAYLAND_DISPLAY is set"
     try:
         import glfw
-    except Exception as e:  # noqa: BLE001  (no libglfw: same advice)
+    except Exception as e:  # no libglfw: same advice
         return f"glfw cannot be loaded: {e}".split("\n")[0]
     glfw.ERROR_REPORTING = "ignore"
     if not glfw.init():

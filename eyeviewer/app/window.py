@@ -27,7 +27,7 @@ from imgui_bundle import imgui, implot
 
 from ..errors import Unavailable
 from . import panels, state as st
-from .imgui_gl import ImguiRenderer
+from .imgui_gl import ImguiRenderer, uniform
 from .png import write_image
 from .state import AppState
 
@@ -80,7 +80,7 @@ class EyeTarget:
         self.ctx = ctx
         self.exact = exact
         self.prog = ctx.program(vertex_shader=_BLIT_VS, fragment_shader=_BLIT_FS)
-        self.prog["u_tex"].value = 0
+        uniform(self.prog, "u_tex").value = 0
         quad = np.array([-1, -1, 1, -1, -1, 1, 1, 1], dtype="f4")
         self.vbo = ctx.buffer(quad.tobytes())
         self.vao = ctx.vertex_array(self.prog, [(self.vbo, "2f", "in_pos")])
@@ -115,7 +115,7 @@ class EyeTarget:
         assert self._tex is not None
         x, y, w, h = src
         W, H = self.size
-        self.prog["u_uv"].value = (x / W, y / H, (x + w) / W, (y + h) / H)
+        uniform(self.prog, "u_uv").value = (x / W, y / H, (x + w) / W, (y + h) / H)
         self.ctx.viewport = dst
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
         self._tex.use(0)
@@ -215,8 +215,9 @@ def look_point_at(gui: Gui, app: AppState, x: float, y: float) -> tuple[float, f
     sx, sy = fb_scale(gui)
     for (_side, vp), r in zip(eye_viewports(gui, app), lay.eyes):
         if r[0] <= x < r[0] + r[2] and r[1] <= y < r[1] + r[3]:
-            return tuple(float(v) for v in gui.eyes.pixel_to_look_point(
-                x * sx, y * sy, vp, target_height=_fb_height(gui)))
+            lx, ly = gui.eyes.pixel_to_look_point(x * sx, y * sy, vp,
+                                                  target_height=_fb_height(gui))
+            return float(lx), float(ly)
     return None
 
 

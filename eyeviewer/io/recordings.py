@@ -360,7 +360,7 @@ def _read_asc(path: Path, geometry: dict[str, Any]) -> Labelled:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             gaze = pm.gaze.from_asc(path)
-    except Exception as e:  # noqa: BLE001 - pymovements raises many kinds on bad files
+    except Exception as e:  # pymovements raises many kinds on bad files
         raise RecordingError(f"{path}: not a readable EyeLink ASC file ({e})") from None
     smp = gaze.samples
     if smp.height < 2 or "pixel" not in smp.columns:
@@ -390,8 +390,8 @@ def _read_asc(path: Path, geometry: dict[str, Any]) -> Labelled:
         screen_m = tuple(float(v) for v in screen_m.lower().split("x"))
     if isinstance(screen_px, str):
         screen_px = tuple(int(v) for v in screen_px.lower().split("x"))
-    x, y = pixels_to_deg(xy[:, 0], xy[:, 1], screen_px=tuple(screen_px),  # type: ignore[arg-type]
-                         screen_m=tuple(screen_m), distance_m=float(dist))  # type: ignore[arg-type]
+    x, y = pixels_to_deg(xy[:, 0], xy[:, 1], screen_px=tuple(screen_px),
+                         screen_m=tuple(screen_m), distance_m=float(dist))
     if np.any(np.diff(t) <= 0):
         raise RecordingError(f"{path}: sample times do not increase")
     if not np.isfinite(x).any():

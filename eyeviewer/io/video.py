@@ -1,11 +1,12 @@
 """Video output: frame sinks (ffmpeg H.264 MP4, PNG folder) and frame conversion.
 
 The ``export`` job itself (renderer, environment, outputs) is
-:mod:`eyeviewer.pipelines.export`.  Frames are sampled from the streaming :class:`~eyeviewer.sim.Simulator` at the
-video's frame times ``k / fps``, rendered with EGL (:class:`OffscreenRenderer`),
-and handed to a writer thread through a small bounded queue, so rendering and
-encoding overlap and memory stays flat however long the video.  Output is
-atomic: the final name appears only when the file (or every PNG) is complete.
+:mod:`eyeviewer.pipelines.export`.  Frames are sampled from the streaming
+:class:`~eyeviewer.sim.Simulator` at the video's frame times ``k / fps``,
+rendered with EGL (:class:`OffscreenRenderer`), and handed to a writer thread
+through a small bounded queue, so rendering and encoding overlap and memory stays
+flat however long the video.  Output is atomic: the final name appears only when
+the file (or every PNG) is complete.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import queue
 import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any, Callable, Iterable, Iterator, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -160,7 +161,7 @@ class Mp4Sink:
             planes = np.ascontiguousarray(image)
         try:
             assert self._p.stdin is not None
-            self._p.stdin.write(memoryview(planes).cast("B"))
+            self._p.stdin.write(planes.data.cast("B"))
         except (BrokenPipeError, ValueError):
             self._p.wait()
             raise self._failure() from None
@@ -290,7 +291,8 @@ class Yuv420Frames:
         """yuv420p planes of an RGB image (swscale through PyAV, bilinear)."""
         import av
         frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
-        return frame.reformat(format="yuv420p").to_ndarray()
+        # PyAV's stubs give the union of every format's dtype; yuv420p is uint8
+        return cast(NDArray[np.uint8], frame.reformat(format="yuv420p").to_ndarray())
 
     def whole(self, rgb: NDArray[np.uint8], copy: bool = True) -> NDArray[np.uint8]:
         """The planes of a whole RGB frame (``copy`` as in :meth:`apply`)."""

@@ -215,7 +215,8 @@ def _bake_skin(X: NDArray[np.float64], Y: NDArray[np.float64], Z: NDArray[np.flo
     albedo = np.array([0.74, 0.45, 0.34]) * (1.0 + 0.045 * blot)[..., None]
     d = np.min([np.hypot(X - cx, Y) for cx in centres_x], axis=0)
     socket = np.exp(-(d / 17.0) ** 2)
-    albedo = albedo * (1 - 0.4 * socket[..., None]) + 0.4 * socket[..., None] * np.array([0.58, 0.32, 0.27])
+    albedo = (albedo * (1 - 0.4 * socket[..., None])
+              + 0.4 * socket[..., None] * np.array([0.58, 0.32, 0.27]))
     albedo = _eyebrows(X, Y, centres_x, albedo, rng)
     ndl = N @ KEY_DIR
     wrap = np.clip((ndl + 0.45) / 1.45, 0, None)

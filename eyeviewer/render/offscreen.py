@@ -57,7 +57,9 @@ def create_context(standalone: bool = True) -> Any:
     """
     import moderngl
     if standalone:
-        return moderngl.create_context(standalone=True, backend="egl", require=330)
+        # moderngl's stubs type each **settings value as a dict; backend is a str
+        return moderngl.create_context(standalone=True, backend="egl",  # type: ignore[arg-type]
+                                       require=330)
     return moderngl.create_context(require=330)
 
 

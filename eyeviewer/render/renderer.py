@@ -276,13 +276,15 @@ class EyeRenderer:
         whole = (cache is not None and not _multisampled(target)
                  and tuple(vp) == (0, 0, *(int(v) for v in target.size)))
         key = (target.glo, tuple(vp))
-        dot = self._dot(state, vp) if show_look_point and not ids else None
+        dot = (self._dot(state, vp, self._fb_height) if show_look_point and not ids
+               else None)
         dot_rect = dot[1] if dot is not None else None
         incremental = (reuse and whole and self._drawn is not None
                        and self._drawn[0] == key)
         if incremental:
             # outside the eyes' region the target still holds the static skin
             # (and maybe last frame's dot): restore and redraw only the union
+            assert self._drawn is not None          # incremental implies it
             x, y, w, h = self._geometry(vp, mvp)["lid_box"]
             lids_rect = _clip_rect((vp[0] + x, vp[1] + y, vp[0] + x + w, vp[1] + y + h), vp)
             rect = _union(lids_rect, dot_rect, self._drawn[1])
@@ -320,6 +322,7 @@ class EyeRenderer:
         self.last_lid_triangles = (n_draw[0], n_draw[1], n_draw[2])
         self._set(self.programs["skin_far"], {"u_viewproj": mvp, "u_ids": int(ids)})
         if whole:
+            assert cache is not None                # whole implies a cache
             # the skin that never changes (all but the lid band) was drawn once
             # per size; copied in whole (on llvmpipe a plain copy is a memcpy,
             # 3x cheaper than a scissored one), colour and depth
@@ -399,15 +402,15 @@ class EyeRenderer:
         ctx.disable(ctx.DEPTH_TEST)
         ctx.scissor = None
 
-    def _dot(self, state: Any, vp: Viewport
+    def _dot(self, state: Any, vp: Viewport, fb_height: int
              ) -> tuple[tuple[float, float, float], Viewport]:
         """The look-point dot: ``((px, py, radius), rect)``: its centre in window
         pixels (y down), its radius, and the GL-pixel rectangle its quad covers
         (plus a pixel)."""
         px, py = self.look_point_to_pixel(state.target_x_deg, state.target_y_deg, vp,
-                                          target_height=self._fb_height)
+                                          target_height=fb_height)
         r_px = max(4.0, 0.011 * vp[2]) + 1.5
-        gy = self._fb_height - py
+        gy = fb_height - py
         r = r_px + 1.0
         return (px, py, r_px), _clip_rect((math.floor(px - r), math.floor(gy - r),
                                            math.ceil(px + r), math.ceil(gy + r)), vp)
@@ -465,7 +468,8 @@ class EyeRenderer:
             every = np.ascontiguousarray(self._box_tris, np.int32)
             for ibo, _ in self._dyn[:2]:
                 ibo.write(every.tobytes())
-            return [tuple(vp)] * self.eyes, [len(every)] * 2 + [0]
+            x, y, w, h = vp
+            return [(x, y, w, h)] * self.eyes, [len(every)] * 2 + [0]
         s0, s1 = self._tri_s
         p0, p1 = self._tri_phi
         pts = [s0, s1]

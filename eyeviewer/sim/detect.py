@@ -119,8 +119,8 @@ def _check_positive(name: str, value: float, allow_zero: bool = False) -> float:
     v = float(value)
     ok = math.isfinite(v) and (v >= 0 if allow_zero else v > 0)
     if not ok:
-        raise DetectionError(f"{name} = {value!r} must be a {'non-negative' if allow_zero else 'positive'} "
-                             "finite number")
+        kind = "non-negative" if allow_zero else "positive"
+        raise DetectionError(f"{name} = {value!r} must be a {kind} finite number")
     return v
 
 

@@ -32,10 +32,11 @@ def plane_to_deg(x_m: ArrayLike, y_m: ArrayLike, distance_m: float
 
 def direction(x_deg: ArrayLike, y_deg: ArrayLike) -> NDArray[np.float64]:
     """Unit gaze direction(s) ``(..., 3)``: x right, y up, z toward the look plane."""
-    tx = np.tan(np.radians(x_deg))
-    ty = np.tan(np.radians(y_deg))
+    tx = np.tan(np.radians(np.asarray(x_deg, dtype=np.float64)))
+    ty = np.tan(np.radians(np.asarray(y_deg, dtype=np.float64)))
     v = np.stack(np.broadcast_arrays(tx, ty, np.ones_like(tx)), axis=-1)
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+    norm: NDArray[np.float64] = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / norm
 
 
 def amplitude_deg(x0: ArrayLike, y0: ArrayLike, x1: ArrayLike, y1: ArrayLike
@@ -43,8 +44,8 @@ def amplitude_deg(x0: ArrayLike, y0: ArrayLike, x1: ArrayLike, y1: ArrayLike
     """Great-circle angle (deg) between two gaze directions (the saccade amplitude)."""
     a = direction(x0, y0)
     b = direction(x1, y1)
-    cross = np.linalg.norm(np.cross(a, b), axis=-1)
-    dot = np.sum(a * b, axis=-1)
+    cross: NDArray[np.float64] = np.linalg.norm(np.cross(a, b), axis=-1)
+    dot: NDArray[np.float64] = np.sum(a * b, axis=-1)
     return np.degrees(np.arctan2(cross, dot))
 
 

@@ -17,15 +17,15 @@ PEAK_VELOCITY_FACTOR = 1.875  # max of H'(u) = 30 u^2 (1 - u)^2, at u = 0.5
 
 def quintic(u: ArrayLike) -> NDArray[np.float64]:
     """Normalised position profile ``H(u)``, ``u`` clipped to [0, 1]."""
-    u = np.clip(np.asarray(u, dtype=np.float64), 0.0, 1.0)
-    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+    x = np.clip(np.asarray(u, dtype=np.float64), 0.0, 1.0)
+    return x * x * x * (10.0 + x * (-15.0 + 6.0 * x))
 
 
 def quintic_velocity(u: ArrayLike) -> NDArray[np.float64]:
     """``dH/du = 30 u^2 (1 - u)^2`` (zero outside [0, 1])."""
-    u = np.asarray(u, dtype=np.float64)
-    v = 30.0 * u * u * (1.0 - u) ** 2
-    return np.where((u >= 0) & (u <= 1), v, 0.0)
+    x = np.asarray(u, dtype=np.float64)
+    v = 30.0 * x * x * (1.0 - x) ** 2
+    return np.where((x >= 0) & (x <= 1), v, 0.0)
 
 
 def main_sequence_s(amplitude_deg: ArrayLike, d_ms_per_deg: float, d0_ms: float
@@ -36,7 +36,8 @@ def main_sequence_s(amplitude_deg: ArrayLike, d_ms_per_deg: float, d0_ms: float
 
 def peak_velocity_deg_s(amplitude_deg: ArrayLike, duration_s: ArrayLike) -> NDArray[np.float64]:
     """Peak velocity (deg/s) of the quintic profile: ``1.875 theta / dt``."""
-    return PEAK_VELOCITY_FACTOR * np.asarray(amplitude_deg, float) / np.asarray(duration_s, float)
+    return (PEAK_VELOCITY_FACTOR * np.asarray(amplitude_deg, np.float64)
+            / np.asarray(duration_s, np.float64))
 
 
 # --- human-like saccades (issue 10) ---------------------------------------------
@@ -69,7 +70,8 @@ def beta_profile(u: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.f
                  ) -> NDArray[np.float64]:
     """Position profile of the skewed saccade: ``I_u(a, b)``, ``u`` clipped to [0, 1]."""
     from scipy.special import betainc
-    return betainc(a, b, np.clip(u, 0.0, 1.0))
+    i: NDArray[np.float64] = betainc(a, b, np.clip(u, 0.0, 1.0))
+    return i
 
 
 def saturating_duration_s(amplitude_deg: float, vmax_deg_s: float, c_deg: float,

@@ -49,9 +49,9 @@ def test_lazy_names_still_resolve():
     assert sim.Simulator.__module__ == "eyeviewer.sim.simulator"
     assert set(sim.__all__) <= set(dir(sim))
     with pytest.raises(AttributeError):
-        sim.NoSuchName  # noqa: B018
+        sim.NoSuchName
     with pytest.raises(AttributeError):
-        eyeviewer.NoSuchName  # noqa: B018
+        eyeviewer.NoSuchName
 
 
 def test_asc_writer_does_not_import_the_gaze_module():

@@ -168,7 +168,7 @@ def test_eyelink_asc_is_read_through_pymovements(tmp_path):
     # 0.1 px of a 1920 px, 0.53 m screen at 0.6 m: 0.0026 deg at the centre
     assert np.max(np.abs(got.x[ok] - want[ok])) < 0.003
     bare = tmp_path / "bare.asc"
-    bare.write_text("\n".join(l for l in path.read_text().splitlines()
-                              if "EYEVIEWER_SCREEN" not in l) + "\n")
+    bare.write_text("\n".join(line for line in path.read_text().splitlines()
+                              if "EYEVIEWER_SCREEN" not in line) + "\n")
     with pytest.raises(Exception, match="give the screen geometry"):
         read_recording(bare)

@@ -146,7 +146,10 @@ def test_upper_lid_follows_vertical_gaze(ctx: Any, pair: Target) -> None:
     """Looking down with lid coupling covers more of the eye's top than without it."""
     coupled = pair.ids(state(y_deg=-15, lid_follow_deg=-12.0))
     fixed = pair.ids(state(y_deg=-15, lid_follow_deg=0.0))
-    top = lambda img: np.nonzero(mask(img, GREEN) | mask(img, RED) | mask(img, BLUE))[0].min()
+
+    def top(img: Any) -> int:
+        return int(np.nonzero(mask(img, GREEN) | mask(img, RED) | mask(img, BLUE))[0].min())
+
     assert top(coupled) > top(fixed) + 2
 
 

@@ -22,16 +22,19 @@ def _scene(noise_deg: float = 0.0, seed: int = 0):
     for k, (x, y, d) in enumerate(PLAN):
         n = int(round(d * FS))
         fix.append((t0, d, x, y))
-        xs.append(np.full(n, x)); ys.append(np.full(n, y))
+        xs.append(np.full(n, x))
+        ys.append(np.full(n, y))
         t0 += d
         if k + 1 < len(PLAN):
             x1, y1, _ = PLAN[k + 1]
             m = int(round(SAC_S * FS))
             u = quintic((np.arange(m) + 0.5) / m)
-            xs.append(x + u * (x1 - x)); ys.append(y + u * (y1 - y))
+            xs.append(x + u * (x1 - x))
+            ys.append(y + u * (y1 - y))
             sac.append((t0, SAC_S))
             t0 += SAC_S
-    x = np.concatenate(xs); y = np.concatenate(ys)
+    x = np.concatenate(xs)
+    y = np.concatenate(ys)
     t = np.arange(x.size) / FS
     if noise_deg:
         rng = np.random.default_rng(seed)
@@ -87,7 +90,8 @@ def test_velocity_of_a_ramp_with_irregular_sampling():
 def test_nan_gap_splits_fixation_and_no_event_spans_it(method):
     t, x, y, fix, sac = _scene(0.0)
     gap = (t >= 0.10) & (t < 0.25)        # data loss inside the first fixation
-    x[gap] = np.nan; y[gap] = np.nan
+    x[gap] = np.nan
+    y[gap] = np.nan
     det = detect(t, x, y, method)
     f = det.fixation_array()
     assert len(f) == len(fix) + 1

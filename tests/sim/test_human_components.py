@@ -34,7 +34,8 @@ def _clean_saccades(rec):
     edges = np.flatnonzero(np.diff(sac.astype(int)))
     for a, b in zip(edges[::2] + 1, edges[1::2] + 1):
         k = a + int(np.argmax(v[a:b]))
-        out.append((abs(x[b] - x[a - 1]), t[b] - t[a - 1], v[k], (t[k] - t[a - 1]) / (t[b] - t[a - 1])))
+        out.append((abs(x[b] - x[a - 1]), t[b] - t[a - 1], v[k],
+                    (t[k] - t[a - 1]) / (t[b] - t[a - 1])))
     return np.array(out)
 
 
