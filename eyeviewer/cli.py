@@ -148,7 +148,7 @@ def _allowed(dotted: str) -> str:
 #: under them a 5 s clip holds no saccade for 19 % of seeds and no blink for 20 %
 #: (README).  Seed 1's first 5 s have two of each, so a newcomer's first
 #: ``eyeviewer export --duration 5`` shows what the model does
-#: (tests/io/test_cli_simulate.py checks it).
+#: (tests/cli/test_cli_simulate.py checks it).
 DEFAULT_SEED = 1
 
 

@@ -33,3 +33,13 @@ def test_license_is_mit_as_pyproject_says():
 def test_model_md_points_nowhere_outside_the_repository():
     text = (ROOT / "docs" / "MODEL.md").read_text(encoding="utf-8")
     assert "../" not in text
+
+
+def test_tests_mirror_the_package_layers():
+    """Each layer of the package (a subpackage, and the command line) has its folder
+    of tests, so a layer's tests are found where its code is."""
+    layers = sorted(p.parent.name for p in (ROOT / "eyeviewer").glob("*/__init__.py"))
+    assert {"sim", "io", "render", "app", "pipelines"} <= set(layers), layers
+    missing = [name for name in [*layers, "cli"]
+               if not any((ROOT / "tests" / name).glob("test_*.py"))]
+    assert not missing, f"layers without a tests/<layer>/ folder of tests: {missing}"

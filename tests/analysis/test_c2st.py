@@ -1,6 +1,7 @@
 """The classifier two-sample test can tell what differs and not what does not."""
 
 import numpy as np
+import pytest
 
 from eyeviewer.analysis.c2st import c2st, fixation_features, saccade_features
 from eyeviewer.analysis.measure import Labelled, summary
@@ -12,6 +13,7 @@ def _set(params, seeds):
     return [Labelled.from_recording(simulate(60.0, seed=s, params=params)) for s in seeds]
 
 
+@pytest.mark.slow
 def test_same_model_is_at_chance_and_chapter_vs_human_is_not():
     human = load_preset("human")
     a, b = _set(human, (1, 2)), _set(human, (3, 4))

@@ -178,6 +178,7 @@ STIMULI = ["stimuli", "--trials", "6", "--out", "set", "--duration", "4", "--fps
            "--size", "96x54", "--workers", "2", "--seed", "5"]
 
 
+@pytest.mark.slow
 @pytest.mark.gl
 @pytest.mark.parametrize("sig, group", [(signal.SIGINT, True), (signal.SIGTERM, False)])
 def test_stimuli_keeps_complete_trials_in_its_manifest_and_resumes(tmp_path: Path, sig: int,

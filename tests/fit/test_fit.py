@@ -111,6 +111,7 @@ def test_segmentation_finds_the_true_saccades(synthetic):
 # (corrective gain and latency, free-viewing amplitude) or up to 9 % (microsaccade
 # amplitude, PSO overshoot and its exponent); pso.probability came out 2.6 SE high
 # with this fixture's seeds although covered in 10 of 10 draws there.
+@pytest.mark.slow
 @pytest.mark.parametrize("dotted", ["saccade.d_ms_per_deg", "saccade.d0_ms",
                                     "saccade.duration_sd", "tracker.std_deg",
                                     "blink.rate_per_min", "fixation.mean_s",
@@ -125,6 +126,7 @@ def test_fit_recovers_its_own_parameters(fitted, human, dotted):
     assert abs(e.value - true) <= 3 * e.se, (e.value, true, e.se)
 
 
+@pytest.mark.slow
 def test_report_is_self_contained(fitted, tmp_path):
     p = fitted.report(tmp_path / "r.html")
     text = p.read_text()

@@ -188,6 +188,7 @@ def test_jitter_variance_does_not_depend_on_sampling_phase():
     assert v1 == pytest.approx(v0, rel=0.05)
 
 
+@pytest.mark.slow
 def test_noise_starts_in_its_stationary_state():
     """Pupil unrest at t = 0 across 300 seeds has the stationary variance.
 

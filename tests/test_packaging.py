@@ -8,7 +8,7 @@ from pathlib import Path
 import eyeviewer
 from eyeviewer.resources import asset_dir, shader_dir
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_resources_are_found():
