@@ -128,8 +128,10 @@ def worker_main(conn: Connection, factory: Callable[..., Any] | None) -> None:
     """The worker process: trials from ``conn`` until ``None``, EOF or SIGTERM."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, raise_terminated)
-    unblock()                 # blocked since birth (see the module's docstring)
     try:
+        # blocked since birth (see the module's docstring); a SIGTERM pending since
+        # then is raised here, so inside the try
+        unblock()
         while True:
             job = conn.recv()
             if job is None:
