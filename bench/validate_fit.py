@@ -81,7 +81,8 @@ def main() -> None:
     for k in KEYS:
         r = rel[k]
         cov = f"{hits[k]:4d}/{a.draws:<4d}" if with_iv[k] else f"{'no SE':>9s}"
-        print(f"{k:38s} {cov} {np.median(r) * 100 if r else float('nan'):+17.1f}%")
+        med = np.median(r) * 100 if r else float("nan")
+        print(f"{k:38s} {cov} {med:+17.1f}%")
     print(f"C2ST simulate(P) vs simulate(fit(simulate(P))) over the draws: fixation windows "
           f"median {np.median(c2st_fix):.3f} (range {min(c2st_fix):.3f} to {max(c2st_fix):.3f}), "
           f"saccades median {np.median(c2st_sac):.3f} ({min(c2st_sac):.3f} to "

@@ -111,6 +111,7 @@ def test_segmentation_finds_the_true_saccades(synthetic):
 # (corrective gain and latency, free-viewing amplitude) or up to 9 % (microsaccade
 # amplitude, PSO overshoot and its exponent); pso.probability came out 2.6 SE high
 # with this fixture's seeds although covered in 10 of 10 draws there.
+@pytest.mark.slow
 @pytest.mark.parametrize("dotted", ["saccade.d_ms_per_deg", "saccade.d0_ms",
                                     "saccade.duration_sd", "drift.velocity_rms_deg_s",
                                     "blink.rate_per_min", "fixation.mean_s",
@@ -138,6 +139,7 @@ def test_fit_recovers_the_tracker_noise_level_on_a_log_scale(fitted, human):
     assert abs(math.log(e.value / human.tracker.sigma_deg)) <= 3 * se_log, (e.value, se_log)
 
 
+@pytest.mark.slow
 def test_report_is_self_contained(fitted, tmp_path):
     p = fitted.report(tmp_path / "r.html")
     text = p.read_text()
@@ -181,7 +183,7 @@ def test_eyelink_asc_is_read_through_pymovements(tmp_path):
     # 0.1 px of a 1920 px, 0.53 m screen at 0.6 m: 0.0026 deg at the centre
     assert np.max(np.abs(got.x[ok] - want[ok])) < 0.003
     bare = tmp_path / "bare.asc"
-    bare.write_text("\n".join(l for l in path.read_text().splitlines()
-                              if "EYEVIEWER_SCREEN" not in l) + "\n")
+    bare.write_text("\n".join(line for line in path.read_text().splitlines()
+                              if "EYEVIEWER_SCREEN" not in line) + "\n")
     with pytest.raises(Exception, match="give the screen geometry"):
         read_recording(bare)
