@@ -3,9 +3,9 @@
     python bench/validate_fit.py [--draws 5] [--duration 100] [--recordings 4]
 
 Each draw varies six parameters of the `human` preset (main-sequence slope, drift
-walk and persistent drift, tracker noise, PSO overshoot, microsaccade amplitude), simulates `--recordings`
-recordings of `--duration` s (ground-truth labels), fits them together over the
-`human` preset, and checks whether each true value lies in the estimate's 95 %
+walk and persistent drift, tracker noise, PSO overshoot, microsaccade amplitude),
+simulates `--recordings` recordings of `--duration` s (ground-truth labels), fits them
+together over the `human` preset, and checks whether each true value lies in the estimate's 95 %
 bootstrap interval.  Prints the coverage per parameter (target: 90 %), and the
 C2ST of simulate(P) against simulate(fit(simulate(P))) over the draws.
 """

@@ -208,7 +208,9 @@ def window_rows(recs: list[Labelled], window_s: float = 0.2) -> NDArray[np.float
                 if not (np.isfinite(xs).all() and np.isfinite(ys).all()):
                     prev = -1
                     continue
-                vel, pr, pw = [], 0.0, 0.0
+                vel = []
+                pr = np.zeros(n // 2 + 1)
+                pw = np.zeros(n // 2 + 1)
                 for w in (xs, ys):
                     c = np.polyfit(t, w, 1)
                     vel.append(c[0])

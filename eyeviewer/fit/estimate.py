@@ -15,8 +15,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..analysis.measure import (BLINK, FIX, PSO, SAC, Labelled, after_swing, runs,
-                                saccades, window_rows)
+from ..analysis.measure import (BLINK, FIX, Labelled, after_swing, runs, saccades,
+                                window_rows)
 from ..sim.params import COLOURED_RATIO, Params, field_info
 
 #: saccades below this amplitude (deg) are microsaccades or corrective saccades
@@ -100,17 +100,17 @@ def _collect(recs: list[Labelled]) -> list[_Sac]:
     out = []
     for k, rec in enumerate(recs):
         fs = rec.rate_hz
-        for s in saccades(rec):
-            a, b = s.start, s.stop
+        for m in saccades(rec):
+            a, b = m.start, m.stop
             dx, dy = rec.x[b - 1] - rec.x[a], rec.y[b - 1] - rec.y[a]
             ov = float("nan")
-            if s.pso_after:
-                e = min(b + s.pso_after, rec.t.size) - 1
-                u = (dx, dy) / np.hypot(dx, dy) if s.amplitude > 0 else (1.0, 0.0)
+            if m.pso_after:
+                e = min(b + m.pso_after, rec.t.size) - 1
+                u = (dx, dy) / np.hypot(dx, dy) if m.amplitude > 0 else (1.0, 0.0)
                 ov = float((rec.x[b - 1] - rec.x[e]) * u[0] + (rec.y[b - 1] - rec.y[e]) * u[1])
-            out.append(_Sac(k, a, b, float(rec.t[a]), float(rec.t[b - 1]) + 1 / fs, s.amplitude,
-                            float(dx), float(dy), s.duration_s * 1e3, s.peak_velocity,
-                            s.peak_time_frac, s.pso_after, ov))
+            out.append(_Sac(k, a, b, float(rec.t[a]), float(rec.t[b - 1]) + 1 / fs, m.amplitude,
+                            float(dx), float(dy), m.duration_s * 1e3, m.peak_velocity,
+                            m.peak_time_frac, m.pso_after, ov))
     # classify: a saccade shortly after a larger one (at least twice its size), in
     # its direction, corrects it; other saccades under SMALL_DEG are microsaccades
     for i, s in enumerate(out):
@@ -159,14 +159,13 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
     diffs = diffs[(diffs > 1e-9) & (diffs < 0.5)]
     if diffs.size > 1000:
         step = float(np.percentile(diffs, 0.5))
-        k = diffs / step
-        if step > 1e-5 and np.mean(np.abs(k - np.round(k)) < 0.05) > 0.95:
-            est.set("tracker.resolution_deg", float(np.median(diffs[np.round(k) == 1])), None,
+        q = diffs / step
+        if step > 1e-5 and np.mean(np.abs(q - np.round(q)) < 0.05) > 0.95:
+            est.set("tracker.resolution_deg", float(np.median(diffs[np.round(q) == 1])), None,
                     diffs.size, "the step all sample-to-sample differences are multiples of")
     sacs = _collect(recs)
     prim = [s for s in sacs if s.kind == "primary"]
     micro = [s for s in sacs if s.kind == "micro"]
-    corr = [s for s in sacs if s.kind == "corrective"]
     # ----- main sequence and profile
     # the model's main sequence is in the amplitude without the PSO's overshoot (the
     # measured saccade ends at the overshoot's peak)
@@ -175,11 +174,11 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
     if len(ms) >= MIN_SACCADES:
 
         def slope(a: np.ndarray) -> float:
-            a = np.stack(a) if a.dtype == object else a
+            a = np.stack(list(a)) if a.dtype == object else a
             return float(np.polyfit(a[:, 0], a[:, 1], 1)[0])
 
         def icpt(a: np.ndarray) -> float:
-            a = np.stack(a) if a.dtype == object else a
+            a = np.stack(list(a)) if a.dtype == object else a
             return float(np.polyfit(a[:, 0], a[:, 1], 1)[1])
         rows = np.empty(len(ms), dtype=object)
         rows[:] = list(ms)
@@ -196,15 +195,15 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
                                                      0.0)), rng)
         est.set("saccade.duration_sd", v, se, len(ms),
                 "SD of log duration about the main sequence, less sample rounding")
-        big = np.array([s.tpk for s in sacs if s.amp > 3])
-        if big.size >= 10:
-            v, se = _boot(big, lambda a: float(np.median(a.astype(float))), rng)
-            est.set("saccade.peak_time_large", v, se, big.size,
+        tpk = np.array([s.tpk for s in sacs if s.amp > 3])
+        if tpk.size >= 10:
+            v, se = _boot(tpk, lambda a: float(np.median(a.astype(float))), rng)
+            est.set("saccade.peak_time_large", v, se, tpk.size,
                     "median time of peak / duration of saccades over 3 deg (then calibrated)")
-            est.set("saccade.profile", "skewed", None, big.size, "velocity profiles skewed"
+            est.set("saccade.profile", "skewed", None, tpk.size, "velocity profiles skewed"
                     if v < 0.47 else "kept skewed (near symmetric)")
         else:
-            est.keep("saccade.peak_time_large", f"{big.size} saccades over 3 deg (need 10)")
+            est.keep("saccade.peak_time_large", f"{tpk.size} saccades over 3 deg (need 10)")
         pf = np.array([s.vpk * s.dur_ms * 1e-3 / s.amp for s in sacs if s.amp > 3])
         if pf.size >= 10:
             # a + b of the beta velocity from its peak factor (Vpeak D / A); the
@@ -220,8 +219,8 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
             est.set("saccade.profile_shape", sh, None, pf.size,
                     f"peak factor Vpeak D / A = {m:.2f} (median of saccades over 3 deg)")
     else:
-        for k in ("saccade.d_ms_per_deg", "saccade.d0_ms", "saccade.peak_time_large"):
-            est.keep(k, f"{len(ms)} saccades of 0.3 to 40 deg (need {MIN_SACCADES})")
+        for key in ("saccade.d_ms_per_deg", "saccade.d0_ms", "saccade.peak_time_large"):
+            est.keep(key, f"{len(ms)} saccades of 0.3 to 40 deg (need {MIN_SACCADES})")
     # ----- PSOs
     if len(sacs) >= MIN_SACCADES:
         flags = np.array([s.pso_len > 0 for s in sacs], dtype=float)
@@ -241,7 +240,7 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
             pairs[:] = list(np.stack([la, lo], axis=1))
 
             def fitp(a: np.ndarray) -> np.ndarray:
-                a = np.stack(a)
+                a = np.stack(list(a))
                 return np.polyfit(a[:, 0], a[:, 1], 1)
             v, se = _boot(pairs, lambda a: float(fitp(a)[0]), rng)
             est.set("pso.overshoot_exponent", v, se, len(withp),
@@ -262,8 +261,9 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
             est.set("pso.freq_hz", 1e3 / (2.0 * max(sw["after_min_ms"], 1.0)), None, n_sw,
                     "half a period: the time from the saccade's end to the swing's lowest "
                     "point (median, saccades over 2 deg); no bootstrap SE")
-            r = min(max(sw["after_rebound_ratio"], 0.02), 0.98)
-            est.set("pso.damping", -math.log(r) / math.hypot(math.pi, math.log(r)), None, n_sw,
+            keep = min(max(sw["after_rebound_ratio"], 0.02), 0.98)
+            est.set("pso.damping", -math.log(keep) / math.hypot(math.pi, math.log(keep)),
+                    None, n_sw,
                     "the rebound after the lowest point / the swing to it (medians); "
                     "no bootstrap SE")
         else:
@@ -413,14 +413,14 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
     # ----- fixation episodes: from the landing of one look point's saccades to the next
     episodes = []
     for i in range(1, len(prim)):
-        a, b = prim[i - 1], prim[i]
-        if a.rec != b.rec:
+        p0, p1 = prim[i - 1], prim[i]
+        if p0.rec != p1.rec:
             continue
-        landing = a.t1
+        landing = p0.t1
         for s in sacs:
-            if s.rec == a.rec and s.kind == "corrective" and a.t1 <= s.t0 < b.t0:
+            if s.rec == p0.rec and s.kind == "corrective" and p0.t1 <= s.t0 < p1.t0:
                 landing = max(landing, s.t1)
-        episodes.append(b.t0 - landing)
+        episodes.append(p1.t0 - landing)
     episodes = [e for e in episodes if e > 0]
     if len(episodes) >= 10:
         from scipy import stats
@@ -428,7 +428,7 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
         fits = {"gamma": stats.gamma.fit(e, floc=0), "lognormal": stats.lognorm.fit(e, floc=0)}
         aic = {k: -2 * np.sum(getattr(stats, "gamma" if k == "gamma" else "lognorm").logpdf(
             e, *v)) for k, v in fits.items()}
-        fam = min(aic, key=aic.get)
+        fam = min(aic, key=aic.__getitem__)
         est.set("fixation.family", fam, None, e.size,
                 "lower AIC of gamma and lognormal (" + ", ".join(f"{k} {v:.1f}" for k, v in
                                                                  aic.items()) + ")")
@@ -466,12 +466,13 @@ def estimate(recs: list[Labelled], base: Params, seed: int = 0) -> tuple[Params,
                 ys.size, "99.9th percentile of |y|")
         est.values["freeview.enabled"] = Estimate(True, None, len(prim), "free viewing source")
     # ----- blinks and data loss
-    bl, loss = [], []
+    bl: list[float] = []
+    loss: list[float] = []
     for r in recs:
         for a, b, lab in runs(r.label):
-            d = (b - a) / r.rate_hz * 1e3
+            d_ms = (b - a) / r.rate_hz * 1e3
             if lab == BLINK:
-                (bl if d >= 50 else loss).append(d)
+                (bl if d_ms >= 50 else loss).append(d_ms)
     if len(bl) >= 3:
         est.set("blink.rate_per_min", len(bl) / total_s * 60, math.sqrt(len(bl)) / total_s * 60,
                 len(bl), "blinks (losses of 50 ms or more) per minute")
@@ -637,12 +638,12 @@ def _apply(base: Params, changes: dict[str, Any], est: Estimates) -> Params:
         try:
             params = params.replace(**groups[g])
             continue
-        except Exception:  # noqa: BLE001 - fall back to one change at a time
+        except Exception:  # fall back to one change at a time
             pass
         for k, v in groups[g].items():
             try:
                 params = params.replace(**{k: v})
-            except Exception as e:  # noqa: BLE001 - a combination the model refuses
+            except Exception as e:  # a combination the model refuses
                 est.kept[k] = f"estimate {v!r} refused by the model ({e})"
                 est.values.pop(k, None)
     return params

@@ -40,7 +40,7 @@ def tilt_filter_sos(alpha: float, f0_hz: float, fs_hz: float, f_lo_hz: float,
         return 2.0 * fs_hz * np.tan(np.pi * f / fs_hz)
 
     z, p, k = ss.bilinear_zpk(-warp(fz), -warp(fp), 1.0, fs_hz)
-    sos = ss.zpk2sos(z, p, k)
+    sos: NDArray[np.float64] = ss.zpk2sos(z, p, k)
     _, h = ss.sosfreqz(sos, worN=[f0_hz], fs=fs_hz)
     sos[0, :3] /= abs(h[0])
     return sos
@@ -115,7 +115,8 @@ class NoiseProcess:
         if not self._base <= start <= stop <= self.n:
             raise IndexError(f"grid indices [{start}, {stop}) are not held; held: "
                              f"[{self._base}, {self.n})")
-        return self._w[start - self._base:stop - self._base].copy()
+        held: NDArray[np.float64] = self._w[start - self._base:stop - self._base].copy()
+        return held
 
     def set_filter(self, sos: NDArray[np.float64] | None, from_ns: int | None = None) -> None:
         """Use ``sos`` for the grid values after time ``from_ns`` (default: those not
@@ -184,7 +185,8 @@ class NoiseProcess:
         self._ensure(n)
         if self._base:
             raise RuntimeError("grid values were trimmed")
-        return self._y[:n].copy()
+        values: NDArray[np.float64] = self._y[:n].copy()
+        return values
 
     @staticmethod
     def grid_index(t_ns: NDArray[np.int64], fs_hz: float) -> NDArray[np.int64]:
@@ -214,7 +216,7 @@ class NoiseProcess:
         return float(self._y[i - self._base])
 
     def at_ns(self, t_ns: NDArray[np.int64]) -> NDArray[np.float64]:
-        """Values at times ``t_ns`` (int64 nanoseconds, non-decreasing), held between grid points."""
+        """Values at times ``t_ns`` (int64 ns, non-decreasing), held between grid points."""
         return self.at_index(self.grid_index(t_ns, self.fs_hz))
 
 
@@ -227,8 +229,8 @@ COLOURED_BAND = (1e-3, 0.45)
 def _coloured_sos(alpha: float) -> NDArray[np.float64]:
     """Unit-variance 1/f^alpha filter at rate 1 (the band of :data:`COLOURED_BAND`)."""
     lo, hi = COLOURED_BAND
-    sos = tilt_filter_sos(alpha, 0.1, 1.0, lo, hi) if alpha > 0 else np.array(
-        [[1.0, 0, 0, 1.0, 0, 0]])
+    sos: NDArray[np.float64] = (tilt_filter_sos(alpha, 0.1, 1.0, lo, hi) if alpha > 0
+                                else np.array([[1.0, 0, 0, 1.0, 0, 0]]))
     w, h = ss.sosfreqz(sos, worN=1 << 16)
     sos = sos.copy()
     sos[0, :3] /= np.sqrt(np.mean(np.abs(h) ** 2))
@@ -290,7 +292,8 @@ def persistent_sos(velocity_rms: float, velocity_tau_s: float, tau_s: float, fs_
 
 def band_sos(rms: float, f_lo_hz: float, f_hi_hz: float, fs_hz: float) -> NDArray[np.float64]:
     """Second-order Butterworth band-pass whose output has RMS ``rms`` for unit white input."""
-    sos = ss.butter(2, [f_lo_hz, f_hi_hz], btype="bandpass", fs=fs_hz, output="sos")
+    sos: NDArray[np.float64] = ss.butter(2, [f_lo_hz, f_hi_hz], btype="bandpass", fs=fs_hz,
+                                         output="sos")
     _, h = ss.sosfreqz(sos, worN=1 << 15)
     sos[0, :3] *= rms / np.sqrt(np.mean(np.abs(h) ** 2))
     return sos

@@ -101,7 +101,8 @@ class SaccadeParams(_Group):
     targeting_error: float = _num(0.1, 0.0, 1.0, "x amplitude",
                                   "SD of the landing amplitude as a fraction of the amplitude")
     duration_noise_ms: float = _num(0.01, 0.0, 10.0, "ms", "SD of the duration noise of eq. 16.2")
-    stochastic: bool = _flag(True, "use eq. 16.2 (targeting error, duration noise); false: eq. 16.1")
+    stochastic: bool = _flag(True, "use eq. 16.2 (targeting error, duration noise); "
+                                   "false: eq. 16.1")
     profile: str = _choice("quintic", ("quintic", "skewed"),
                            "velocity profile: the chapter's symmetric quintic, or a skewed "
                            "beta-shaped one (fast rise, slow fall) whose skew grows with amplitude")
@@ -117,7 +118,8 @@ class SaccadeParams(_Group):
                               "saccade-to-saccade spread of the duration (and so of the peak "
                               "velocity): duration x exp(duration_sd z)")
     main_sequence: str = _choice("linear", ("linear", "saturating"),
-                                 "linear: dt = d theta + D0; saturating: Vpeak = Vmax (1 - exp(-A/c))")
+                                 "linear: dt = d theta + D0; "
+                                 "saturating: Vpeak = Vmax (1 - exp(-A/c))")
     vmax_deg_s: float = _num(600.0, 50.0, 1500.0, "deg/s", "saturating main sequence: Vmax")
     c_deg: float = _num(10.0, 0.5, 50.0, "deg", "saturating main sequence: amplitude constant c")
 
@@ -295,7 +297,8 @@ class DriftParams(_Group):
     section: ClassVar[str] = "drift"
     enabled: bool = _flag(False, "drift on")
     diffusion_deg2_s: float = _num(0.02, 0.0, 5.0, "deg^2/s",
-                                   "diffusion constant D per axis (MSD = 2 D t per axis at short t)")
+                                   "diffusion constant D per axis "
+                                   "(MSD = 2 D t per axis at short t)")
     tau_s: float = _num(1.0, 0.01, 100.0, "s", "relaxation time of the walk")
     corner_hz: float | None = _num(None, 0.5, 500.0, "Hz",
                                    "first-order low-pass on the walk (smoother drift, steeper "

@@ -28,12 +28,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .distributions import truncated_normal, truncated_normal_mean
-from .geometry import amplitude_deg_scalar as amplitude_deg
 from scipy.signal import sosfilt
 
 from .noise import (NoiseProcess, band_sos, coloured_filter, ou_sos, persistent_sos,
@@ -51,7 +50,8 @@ __all__ = ["EyeState", "Simulator", "simulate", "OPEN", "FIX", "SAC", "BLINK", "
 #: child at its index, so the earlier ones stay what they were)
 STREAMS = ("timeline", "source", "blink", "jitter_x", "jitter_y", "pupil", "period", "tracker",
            "micro", "pso", "corrective", "drift_x", "drift_y", "tremor_x", "tremor_y",
-           "dropout", "tracker_colour", "profile", "tracker_level", "drift_vx", "drift_vy", "session")
+           "dropout", "tracker_colour", "profile", "tracker_level", "drift_vx", "drift_vy",
+           "session")
 
 
 @dataclass(frozen=True)
@@ -326,12 +326,14 @@ class Simulator:
         """
         if not (math.isfinite(x_deg) and math.isfinite(y_deg)):
             raise ValueError(f"target ({x_deg!r}, {y_deg!r}) must be finite degrees")
-        switched = not isinstance(self.source, InteractiveSource)
-        if switched:
+        src = self.source
+        switched = not isinstance(src, InteractiveSource)
+        if not isinstance(src, InteractiveSource):
             cur = self.state()
-            self.source = InteractiveSource(cur.target_x_deg, cur.target_y_deg)
-            self._tl.source = self.source
-        self.source.set_target(x_deg, y_deg)
+            src = InteractiveSource(cur.target_x_deg, cur.target_y_deg)
+            self.source = src
+            self._tl.source = src
+        src.set_target(x_deg, y_deg)
         self._tl.replan(self._t_ns, switched)
 
     def _extend(self, t_ns: int) -> None:
@@ -340,7 +342,7 @@ class Simulator:
         self._losses.extend(t_ns)
 
     # -------------------------------------------------------------- evaluation
-    def _evaluate(self, t: NDArray[np.int64], tracked: bool) -> dict[str, NDArray]:
+    def _evaluate(self, t: NDArray[np.int64], tracked: bool) -> dict[str, NDArray[Any]]:
         """All signals at times ``t`` (int64 ns, non-decreasing)."""
         p = self._params
         seg = self._tl.seg
@@ -350,13 +352,13 @@ class Simulator:
         lo = int(np.searchsorted(st0, t[0], side="right")) - 1
         hi = int(np.searchsorted(st0, t[-1], side="right")) - 1
         if lo == hi:
-            def col(name: str) -> NDArray:
+            def col(name: str) -> NDArray[Any]:
                 return np.full(t.shape, seg[name][lo])
         else:
             cuts = np.searchsorted(t, st0[lo + 1:hi + 1], side="left")
             counts = np.diff(cuts, prepend=0, append=t.size)
 
-            def col(name: str) -> NDArray:
+            def col(name: str) -> NDArray[Any]:
                 return np.repeat(seg[name][lo:hi + 1], counts)
         kinds = seg["kind"][lo:hi + 1]
         label = col("kind")
@@ -426,7 +428,8 @@ class Simulator:
                 label[ka:kb] = BLINK
         q = p.pupil
         if q.unrest and q.amplitude > 0:
-            pupil = np.clip(q.d0_mm * (1.0 + q.amplitude * self._pupil.at_index(gi)), q.min_mm, q.max_mm)
+            pupil = np.clip(q.d0_mm * (1.0 + q.amplitude * self._pupil.at_index(gi)),
+                            q.min_mm, q.max_mm)
         else:
             pupil = np.full(t.shape, q.d0_mm)
         out = {"t_ns": t, "x_clean": x, "y_clean": y, "x_target": col("tx"),
@@ -437,14 +440,14 @@ class Simulator:
 
     def _track(self, t: NDArray[np.int64], x: NDArray[np.float64], y: NDArray[np.float64],
                pupil: NDArray[np.float64], lid: NDArray[np.float64],
-               label: NDArray[np.int8]) -> dict[str, NDArray]:
+               label: NDArray[np.int8]) -> dict[str, NDArray[Any]]:
         """What the tracker reports: noise, blink artefacts and data loss."""
         p = self._params
         n = t.size
         z = self._tracker.take(2 * n).reshape(n, 2)
         tr = p.tracker
         if tr.enabled and tr.noise == "coloured" and tr.std_deg > 0:
-            if self._colour_sos is None:
+            if self._colour_sos is None or self._colour_zi is None:
                 sos, settle = coloured_filter(tr.rms_s2s_deg, tr.std_deg)
                 # started (or changed): warmed up to its stationary state on the
                 # warm-up stream, so a new level or colour applies without a transient
@@ -537,7 +540,7 @@ class Simulator:
         self._next_sample_ns = int(times[m])
         return times[:m]
 
-    def _make_state(self, ev: dict[str, NDArray], k: int = -1) -> EyeState:
+    def _make_state(self, ev: dict[str, NDArray[Any]], k: int = -1) -> EyeState:
         p = self._params
         y = float(ev["y_clean"][k])
         return EyeState(
@@ -574,7 +577,7 @@ class Simulator:
         # of its time and the streams), without gigabytes of temporaries.
         nominal = NS / self._params.sampling.rate_hz
         cap = max(int((self._t_ns - self._next_sample_ns) / nominal * 1.02) + 64, 0)
-        out: dict[str, NDArray] | None = None
+        out: dict[str, NDArray[Any]] | None = None
         pos = 0
         while True:
             ts = self._sample_chunk(self._t_ns, self._CHUNK)

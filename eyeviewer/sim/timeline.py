@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -74,7 +74,7 @@ class Segments:
         self._last = dict(zip(self._names, vals))
         self.n += 1
 
-    def __getitem__(self, key: str) -> NDArray:
+    def __getitem__(self, key: str) -> NDArray[Any]:
         return self._arr[key][:self.n]
 
     def last(self, key: str) -> float:
