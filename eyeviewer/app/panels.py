@@ -58,6 +58,8 @@ HUMAN_GROUPS: tuple[tuple[str, tuple[tuple[str, str], ...], tuple[tuple[str, str
     ("Drift, tremor, microsaccades", (("drift", "drift.enabled"), ("tremor", "tremor.enabled"),
                                       ("microsaccades", "microsaccade.enabled")), (),
      (("drift D (deg^2/s)", "drift.diffusion_deg2_s", "%.4f", True),
+      ("drift speed (deg/s)", "drift.velocity_rms_deg_s", "%.2f", False),
+      ("drift persistence (s)", "drift.velocity_tau_s", "%.2f", True),
       ("tremor RMS (deg)", "tremor.rms_deg", "%.4f", True),
       ("microsacc. rate (1/s)", "microsaccade.rate_hz", "%.2f", True),
       ("microsacc. median (deg)", "microsaccade.amplitude_median_deg", "%.2f", True))),
