@@ -223,6 +223,21 @@ def window_rows(recs: list[Labelled], window_s: float = 0.2) -> NDArray[np.float
     return np.array(rows, dtype=np.float64).reshape(-1, len(WINDOW_COLUMNS))
 
 
+def velocity_pairs(rows: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(velocity in a window, in the next window of the same fixation), per axis: one
+    row per pair and axis, from :func:`window_rows`."""
+    prev = rows[:, 5].astype(int)
+    has = prev >= 0
+    return np.vstack([np.c_[rows[prev[has], 0], rows[has, 0]],
+                      np.c_[rows[prev[has], 1], rows[has, 1]]])
+
+
+def rank_correlation(pairs: NDArray[np.float64]) -> float:
+    """Spearman's correlation of the two columns of ``pairs``."""
+    ranks = np.argsort(np.argsort(pairs, axis=0), axis=0)
+    return float(np.corrcoef(ranks.T)[0, 1])
+
+
 def window_stats(rows: NDArray[np.float64]) -> dict[str, float]:
     """Summary of :func:`window_rows`: ``trend_speed`` (median speed of the lines),
     ``trend_lag1`` (rank correlation, per axis, of the line's velocity between
@@ -233,14 +248,8 @@ def window_stats(rows: NDArray[np.float64]) -> dict[str, float]:
     if not rows.size:
         return {"trend_speed": nan, "trend_lag1": nan, "resid_pow_5_20": nan,
                 "pow_20_100": nan, "pow_floor": nan}
-    prev = rows[:, 5].astype(int)
-    has = prev >= 0
-    lag1 = nan
-    if has.sum() >= 5:
-        pairs = np.vstack([np.c_[rows[prev[has], 0], rows[has, 0]],
-                           np.c_[rows[prev[has], 1], rows[has, 1]]])
-        ranks = np.argsort(np.argsort(pairs, axis=0), axis=0)
-        lag1 = float(np.corrcoef(ranks.T)[0, 1])
+    pairs = velocity_pairs(rows)
+    lag1 = rank_correlation(pairs) if len(pairs) >= 10 else nan
     hi = rows[:, 4]
     return {"trend_speed": float(np.median(np.hypot(rows[:, 0], rows[:, 1]))),
             "trend_lag1": lag1, "resid_pow_5_20": float(np.median(rows[:, 2])),

@@ -15,8 +15,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..analysis.measure import (BLINK, FIX, Labelled, after_swing, runs, saccades,
-                                window_rows)
+from ..analysis.measure import (BLINK, FIX, Labelled, after_swing, rank_correlation, runs,
+                                saccades, velocity_pairs, window_rows)
 from ..sim.params import COLOURED_RATIO, Params, field_info
 
 #: saccades below this amplitude (deg) are microsaccades or corrective saccades
@@ -499,10 +499,7 @@ def _windows(recs: list[Labelled], est: Estimates, rng: np.random.Generator) -> 
     if len(rows) < 20:
         est.keep("drift.velocity_rms_deg_s", f"{len(rows)} fixation windows of 200 ms (need 20)")
         return
-    prev = rows[:, 5].astype(int)
-    has = prev >= 0
-    pairs = np.vstack([np.c_[rows[prev[has], 0], rows[has, 0]],
-                       np.c_[rows[prev[has], 1], rows[has, 1]]])
+    pairs = velocity_pairs(rows)
     items = np.arange(len(rows))
 
     def v_rms(idx: np.ndarray) -> float:
@@ -514,9 +511,7 @@ def _windows(recs: list[Labelled], est: Estimates, rng: np.random.Generator) -> 
             "straight-line fits to 200 ms fixation windows: median speed / 1.177")
     if len(pairs) >= 20:
         def tau_v(idx: np.ndarray) -> float:
-            pr = pairs[idx.astype(int)]
-            rk = np.argsort(np.argsort(pr, axis=0), axis=0)
-            r = float(np.corrcoef(rk.T)[0, 1])
+            r = rank_correlation(pairs[idx.astype(int)])
             return -WINDOW_S / math.log(min(max(r, 0.02), 0.98))
         v, se = _boot(np.arange(len(pairs)), tau_v, rng)
         est.set("drift.velocity_tau_s", v, se, len(pairs),

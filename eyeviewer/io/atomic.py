@@ -44,6 +44,18 @@ def check_name(path: str | os.PathLike[str]) -> None:
                               f"up to {_MAX_NAME_BYTES}")
 
 
+def out_name(text: str, error: type[Exception], empty: str) -> Path:
+    """An ``--out`` value as a path; ``error`` with ``empty`` (what to give instead) for
+    an empty value, or with the reason for a name that cannot be a file name here."""
+    if not text.strip():
+        raise error(f"--out is empty; {empty}")
+    try:
+        check_name(text)
+    except OutputError as e:
+        raise error(f"--out {text!r}: {e}") from None
+    return Path(text)
+
+
 def check_writable_dir(folder: Path) -> None:
     """Raise OutputError unless ``folder`` exists (or can be made) and is writable."""
     if folder.exists() and not folder.is_dir():

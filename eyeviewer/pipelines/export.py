@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Iterator, Literal, MutableMapping, Protocol
 
 from ..errors import BadInput, Unavailable
-from ..io.atomic import OutputError, check_name, check_writable_dir
+from ..io.atomic import OutputError, check_writable_dir, out_name
 from ..io.video import VIDEO_SUFFIXES
 
 if TYPE_CHECKING:
@@ -62,13 +62,7 @@ def apply_export_env(environ: MutableMapping[str, str]) -> None:
 def parse_output(text: str) -> tuple[Path, Kind]:
     """The path and kind of an ``--out`` value: ``FILE.mp4`` or a folder ``DIR/`` (or
     an existing folder) for PNG frames; ExportError otherwise."""
-    if not text.strip():
-        raise ExportError("--out is empty; give FILE.mp4, or DIR/ for PNG frames")
-    try:
-        check_name(text)
-    except OutputError as e:
-        raise ExportError(f"--out {text!r}: {e}") from None
-    p = Path(text)
+    p = out_name(text, ExportError, "give FILE.mp4, or DIR/ for PNG frames")
     if text.endswith(("/", os.sep)) or p.is_dir():
         return p, "png"
     if p.suffix.lower() in VIDEO_SUFFIXES:

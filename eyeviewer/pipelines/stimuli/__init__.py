@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
-from ...io.atomic import OutputError, check_name, check_writable_dir
+from ...io.atomic import OutputError, check_writable_dir, out_name
 from .conditions import CONDITIONS, Condition, StimuliError, parse_conditions
 from .design import differing_params, position_label, rotation, trial_seed
 from .manifest import check_settings, manifest_rows, write_manifest, write_settings
@@ -87,13 +87,7 @@ def _default_workers(n_trials: int) -> int:
 
 def parse_out(text: str) -> Path:
     """The folder of an ``--out`` value; StimuliError for an empty or impossible name."""
-    if not text.strip():
-        raise StimuliError("--out is empty; give a folder for the stimulus set")
-    try:
-        check_name(text)
-    except OutputError as e:
-        raise StimuliError(f"--out {text!r}: {e}") from None
-    return Path(text)
+    return out_name(text, StimuliError, "give a folder for the stimulus set")
 
 
 def prepare(req: StimuliRequest) -> Plan:
